@@ -73,6 +73,9 @@ class PoseBatch:
         positions: ``(N, J, 3)`` world joint positions, metres.
         world: ``(N, J, 3, 3)`` world joint rotations.
         clamped: ``(N, 4)`` limbs (l_arm, r_arm, l_leg, r_leg) whose target was out of reach.
+        held_at: ``(N, 3)`` the centre of what the dancer's hands hold: the lion head for a
+            carrier, the leader's pelvis (belt) for a follower, metres.
+        held_rot: ``(N, 3, 3)`` its orientation (columns: its x left, y up, z forward).
     """
 
     root: Array
@@ -80,6 +83,8 @@ class PoseBatch:
     positions: Array
     world: Array
     clamped: NDArray[np.bool_]
+    held_at: Array
+    held_rot: Array
 
 
 def limb_chains(body: Body, n: int) -> ik.LimbChain:
@@ -216,4 +221,5 @@ class PoseSolver:
             local[:, limb.mid] = hinge[:, k]
             local[:, limb.end] = end_local[:, k]
         positions, world = fk.forward(body, root, local)
-        return PoseBatch(root, local, positions, world, sol.clamped.reshape(n, 4))
+        clamped = sol.clamped.reshape(n, 4)
+        return PoseBatch(root, local, positions, world, clamped, hold_centre, hold_rot)
