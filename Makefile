@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test system lint typecheck unit integration bench clean
+.PHONY: demo test system apt lint typecheck unit integration bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -17,17 +17,29 @@ $(STAMP): pyproject.toml | $(BIN)/python
 demo: $(STAMP)
 	$(BIN)/rhycap-live demo
 
-# Debian packages the tests need (a JACK server for real virtual MIDI ports), where root.
-APT_PACKAGES := jackd2
+# Debian packages the tests need, where root: a JACK server (real virtual MIDI ports), Mesa's
+# EGL and llvmpipe (headless OpenGL) and Node.js (Khronos's glTF validator).
+APT_PACKAGES := jackd2 libegl1 libgl1 libgl1-mesa-dri nodejs npm
+# The glTF validator (npm), installed into the checkout.
+VALIDATOR := .cache/node/node_modules/gltf-validator
 
-system:
-	@if command -v jackd >/dev/null 2>&1; then :; \
+system: apt $(VALIDATOR)
+
+$(VALIDATOR): | apt
+	@if command -v npm >/dev/null 2>&1; then \
+	  npm install --silent --no-audit --no-fund --prefix .cache/node gltf-validator@2.0.0-dev.3.10 >/dev/null || \
+	  echo "note: npm could not install gltf-validator: the glTF validation test will skip"; \
+	else echo "note: no npm: the glTF validation test will skip"; fi
+
+apt:
+	@if command -v jackd >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 && \
+	  ldconfig -p | grep -q libEGL.so.1 && ls /usr/lib/*/dri/swrast_dri.so >/dev/null 2>&1; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
 	  export DEBIAN_FRONTEND=noninteractive; \
 	  apt-get install -y -q --no-install-recommends $(APT_PACKAGES) >/dev/null 2>&1 || \
 	  { apt-get update -q >/dev/null && apt-get install -y -q --no-install-recommends $(APT_PACKAGES); }; \
-	else echo "note: no JACK server and no root to install it (apt-get install $(APT_PACKAGES)):" \
-	  "the live MIDI port tests will skip"; fi
+	else echo "note: no root to install system parts (apt-get install $(APT_PACKAGES)):" \
+	  "the tests that need a missing one will skip"; fi
 
 lint: $(STAMP)
 	$(BIN)/ruff check rhycap_live tests
@@ -49,4 +61,4 @@ bench: $(STAMP)
 	$(BIN)/rhycap-live bench
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache .hypothesis
+	rm -rf $(VENV) out .cache .pytest_cache .mypy_cache .ruff_cache .hypothesis
