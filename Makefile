@@ -19,7 +19,7 @@ demo: $(STAMP)
 
 # Debian packages the tests need, where root: a JACK server (real virtual MIDI ports), Mesa's
 # EGL and llvmpipe (headless OpenGL) and Node.js (Khronos's glTF validator).
-APT_PACKAGES := jackd2 libegl1 libgl1 libgl1-mesa-dri nodejs npm
+APT_PACKAGES := jackd2 libegl1 libgl1 libgl1-mesa-dri fontconfig libfreetype6 fonts-dejavu-core nodejs npm
 # The glTF validator (npm), installed into the checkout.
 VALIDATOR := .cache/node/node_modules/gltf-validator
 
@@ -33,7 +33,8 @@ $(VALIDATOR): | apt
 
 apt:
 	@if command -v jackd >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 && \
-	  ldconfig -p | grep -q libEGL.so.1 && ls /usr/lib/*/dri/swrast_dri.so >/dev/null 2>&1; then :; \
+	  ldconfig -p | grep -q libEGL.so.1 && ls /usr/lib/*/dri/swrast_dri.so >/dev/null 2>&1 && \
+	  fc-list 2>/dev/null | grep -q DejaVuSans; then :; \
 	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
 	  export DEBIAN_FRONTEND=noninteractive; \
 	  apt-get install -y -q --no-install-recommends $(APT_PACKAGES) >/dev/null 2>&1 || \

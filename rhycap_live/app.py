@@ -9,10 +9,10 @@ from __future__ import annotations
 import contextlib
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -26,7 +26,7 @@ from .core.commands import (
     script_commands,
 )
 from .core.conductor import Conductor, HitRecord
-from .core.director import Director, LionStart, default_starts
+from .core.director import Director, Frame, LionStart, default_starts
 from .core.mapping import Mapping
 from .core.navigation import Navigator
 from .core.planner import Planner
@@ -115,10 +115,65 @@ def goal_commands(stage: Stage, plays: list[Play], settings: PlaySettings) -> li
 #: Something that, before the frame at ``t``, hands over hits to trace and commands to run.
 Feeder = Callable[[float], tuple[list[HitRecord], list[Command]]]
 
+#: The floor drawn under a run without a stage: 30 m x 30 m around the origin.
+SHOW_FLOOR = Stage(bounds=(-15.0, -15.0, 15.0, 15.0), cell=0.1)
 
-def run_plays(plays: list[Play], options: RunOptions) -> RunSummary:
-    """Play ``plays`` one after another, headless (on a stage if one is given: every lion of
-    its troupe plays them); write the trace and BVH."""
+
+@dataclass
+class Show:
+    """What a window or an offline render watches, and what its keys may steer.
+
+    Attributes:
+        director: the run's director (read only: the view draws its frames).
+        stage: the stage to draw (``SHOW_FLOOR`` for a run without one).
+        conductor: the run's conductor; keys and clicks go through it like pad hits.
+        plays: the plays of the run (their beat tracks sound), in order.
+        recording: the recorded session a replay plays (its hits sound), if any.
+        seconds: how long the run lasts (None: until stopped).
+        fps: the simulation's frames per second.
+        ports: each MIDI port's ``(name, state)`` (live only).
+        settings: the run's tempo, exaggeration and timing overrides.
+        clock: the run's wall clock in seconds (live: the ports' clock); None lets a
+            windowed view start its own at the first frame.
+    """
+
+    director: Director
+    stage: Stage
+    conductor: Conductor
+    plays: list[Play] = field(default_factory=list)
+    recording: Recording | None = None
+    seconds: float | None = None
+    fps: float = 60.0
+    ports: Callable[[], list[tuple[str, str]]] = list
+    settings: PlaySettings = field(default_factory=PlaySettings)
+    clock: Callable[[], float] | None = None
+
+
+class View(Protocol):
+    """A window or an offline render: it watches every frame and may pace the run."""
+
+    def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None: ...
+
+    def pace(self, t: float) -> bool:
+        """Called before the frame at ``t``: wait for it if the view runs on the wall clock
+        (pumping its events meanwhile); False stops the run."""
+        ...
+
+    def close(self, failed: bool) -> None:
+        """The run is over (``failed``: it stopped on an error; drop unfinished files)."""
+        ...
+
+
+#: Makes the view of a run once its director, stage and conductor exist.
+ViewFactory = Callable[[Show], View]
+
+
+def run_plays(
+    plays: list[Play], options: RunOptions, view: ViewFactory | None = None
+) -> RunSummary:
+    """Play ``plays`` one after another (on a stage if one is given: every lion of its
+    troupe plays them); write the trace and the export. With a ``view``, its keys reach
+    the lions through a conductor on the first play's tempo."""
     stage = resolve_stage(options, plays)
     director = build_director(stage)
     commands, total = script_commands(plays, range(director.lions), options.settings)
@@ -127,10 +182,31 @@ def run_plays(plays: list[Play], options: RunOptions) -> RunSummary:
         director.schedule(goal_commands(stage, plays, options.settings))
     seconds = total if options.seconds is None else options.seconds
     header: dict[str, Any] = {"plays": [_play_header(p) for p in plays]}
-    return run_frames(director, stage, seconds, options, header, None)
+    if view is None:
+        return run_frames(director, stage, seconds, options, header, None)
+    bpm = options.settings.tempo_bpm or (plays[0].tempo_bpm if plays else 100.0)
+    conductor = Conductor(Mapping("keyboard"), director.lions, bpm, "play")
+    conductor.busy = director.busy_until
+
+    def feed(t: float) -> tuple[list[HitRecord], list[Command]]:
+        return [], conductor.due(t)
+
+    show = Show(
+        director,
+        stage or SHOW_FLOOR,
+        conductor,
+        plays,
+        None,
+        seconds,
+        options.fps,
+        settings=options.settings,
+    )
+    return run_frames(director, stage, seconds, options, header, feed, view=view(show))
 
 
-def replay(recording: Recording, mapping: Mapping, options: RunOptions) -> RunSummary:
+def replay(
+    recording: Recording, mapping: Mapping, options: RunOptions, view: ViewFactory | None = None
+) -> RunSummary:
     """Replay a MIDI recording through ``mapping`` on file time, headless: the same
     conductor as a live kit, its grid the file's tempo map (or its MIDI clock)."""
     stage = resolve_stage(options, []) or OPEN_STAGE
@@ -161,7 +237,21 @@ def replay(recording: Recording, mapping: Mapping, options: RunOptions) -> RunSu
         "recording": {"source": recording.source, "length": round(recording.length, 6)},
         "mapping": {"name": mapping.name, "source": mapping.source},
     }
-    return run_frames(director, stage, seconds, options, header, feed)
+    shown = None
+    if view is not None:
+        shown = view(
+            Show(
+                director,
+                stage,
+                conductor,
+                [],
+                recording,
+                seconds,
+                options.fps,
+                settings=options.settings,
+            )
+        )
+    return run_frames(director, stage, seconds, options, header, feed, view=shown)
 
 
 def load_phrases(mapping: Mapping) -> dict[str, Play | str]:
@@ -194,11 +284,16 @@ def run_frames(
     header: dict[str, Any],
     feed: Feeder | None,
     pace: Callable[[float], bool] | None = None,
+    view: View | None = None,
 ) -> RunSummary:
     """Advance ``director`` frame by frame at ``options.fps`` for ``seconds`` (None: until
     ``pace`` says stop), feeding it from ``feed`` first if given, writing the trace as it
-    goes and the BVH at the end. ``pace(t)`` (live) waits for the wall clock to reach ``t``
-    and returns False to stop; without it frames run as fast as the CPU allows."""
+    goes and the export at the end. ``pace(t)`` (live) waits for the wall clock to reach
+    ``t`` and returns False to stop; without it frames run as fast as the CPU allows. A
+    ``view`` watches every frame (and, without a ``pace``, paces the run); it is closed at
+    the end."""
+    if view is not None and pace is None:
+        pace = view.pace
     frames = None if seconds is None else frame_count(seconds, options.fps)
     summary = RunSummary()
     roots: list[NDArray[np.float64]] = []
@@ -207,6 +302,9 @@ def run_frames(
     if stage is not None:
         header["stage"] = trace.stage_header(stage, director.body.radius)
     with contextlib.ExitStack() as stack:
+        if view is not None:
+            closing = view
+            stack.push(lambda kind, *_: closing.close(kind is not None))
         writer = None
         if options.trace is not None:
             writer = stack.enter_context(trace.TraceWriter(options.trace))
@@ -222,6 +320,8 @@ def run_frames(
                 hits, commands = feed(t)
                 director.schedule(commands)
             frame = director.advance(t)
+            if view is not None:
+                view.observe(frame, hits)
             summary.frames += 1
             summary.seconds = t
             summary.actions += len(frame.actions)

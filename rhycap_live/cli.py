@@ -58,6 +58,19 @@ def _point(text: str) -> tuple[float, float]:
     return (x, z)
 
 
+def _size(text: str) -> tuple[int, int]:
+    parts = text.lower().split("x")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        w, h = (int(p) for p in parts)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--size must be WxH in pixels, got {text!r}") from None
+    if not (16 <= w <= 7680 and 16 <= h <= 4320):
+        raise argparse.ArgumentTypeError(f"--size must be from 16x16 to 7680x4320, got {text}")
+    return (w, h)
+
+
 def _add_api_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--midi-api",
@@ -93,6 +106,29 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--headless", action="store_true", help="run without a window")
     p.add_argument(
+        "--frames", type=Path, metavar="DIR", help="render every frame offline to DIR/*.png"
+    )
+    p.add_argument(
+        "--video",
+        type=Path,
+        metavar="FILE.mp4",
+        help="render offline to an H.264 video with the drum sound",
+    )
+    p.add_argument(
+        "--size",
+        type=_size,
+        default=(1280, 720),
+        metavar="WxH",
+        help="window or render size in pixels (default 1280x720)",
+    )
+    p.add_argument(
+        "--camera",
+        choices=("orbit", "follow", "top"),
+        help="the first camera view (default: orbit in the window, follow in renders)",
+    )
+    p.add_argument("--no-hud", action="store_true", help="renders: leave the HUD out")
+    p.add_argument("--fullscreen", action="store_true", help="open the window full screen")
+    p.add_argument(
         "--seconds",
         type=_number("--seconds", 0, 86400, True),
         metavar="S",
@@ -102,8 +138,9 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--export",
         type=Path,
-        metavar="STEM.bvh",
-        help="write one BVH per dancer: STEM-<lion>-<role>.bvh",
+        metavar="STEM.bvh|FILE.glb",
+        help="write one BVH per dancer (STEM-<lion>-<role>.bvh), or with .glb the whole "
+        "troupe as glTF 2.0",
     )
     p.add_argument(
         "--stage",
@@ -225,12 +262,86 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
-    for flag, path in (("--trace", args.trace), ("--export", args.export)):
+    for flag, path in (
+        ("--trace", args.trace),
+        ("--export", args.export),
+        ("--video", getattr(args, "video", None)),
+    ):
         if path is not None and path.exists() and path.is_dir():
             raise ArgumentError(flag, "", f"{path} is a folder, expected a file name")
+    frames = getattr(args, "frames", None)
+    if frames is not None and frames.exists() and not frames.is_dir():
+        raise ArgumentError("--frames", "", f"{frames} is a file, expected a folder")
+    video = getattr(args, "video", None)
+    if video is not None and video.suffix.lower() not in (".mp4", ".m4v", ".mov"):
+        raise ArgumentError("--video", "", f"{video}: give an .mp4 file name")
 
 
-def _report(summary) -> None:  # type: ignore[no-untyped-def]
+def _view(args: argparse.Namespace, live: bool = False):  # type: ignore[no-untyped-def]
+    """The view a run asked for: an offline render, a window, or None (headless)."""
+    from .show.gl_setup import display_available, use_headless
+
+    offline = args.frames is not None or args.video is not None
+    if offline and live:
+        raise ArgumentError(
+            "--video",
+            "",
+            "live shows are not rendered offline: --record "
+            "the session, then replay it with --video",
+        )
+    if offline:
+        use_headless(True)
+        _check_gl()
+        from .show.offline import OfflineView
+
+        def offline_view(show):  # type: ignore[no-untyped-def]
+            return OfflineView(
+                show,
+                args.size,
+                args.frames,
+                args.video,
+                hud=not args.no_hud,
+                camera=args.camera or "follow",
+            )
+
+        return offline_view
+    if args.headless:
+        return None
+    if not display_available():
+        raise ArgumentError(
+            args.command,
+            "",
+            "no display to open the window on (DISPLAY is not set): run "
+            "with --headless, or render offline with --video FILE.mp4 or --frames DIR",
+        )
+    use_headless(False)
+    from .show.window import ShowWindow
+
+    def window_view(show):  # type: ignore[no-untyped-def]
+        window = ShowWindow(show, args.size, fullscreen=args.fullscreen)
+        if args.camera:
+            window.view.camera.mode = args.camera
+        return window
+
+    return window_view
+
+
+def _check_gl() -> None:
+    """Fail with one line when headless OpenGL cannot start (no EGL, no Mesa)."""
+    try:
+        import pyglet.window
+
+        pyglet.window.Window(16, 16, visible=False).close()
+    except Exception as err:  # pyglet raises several kinds; all mean the same to a user
+        raise ArgumentError(
+            "--video",
+            "",
+            f"headless OpenGL (EGL) does not start here: {err}; "
+            "install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri)",
+        ) from None
+
+
+def _report(summary, args: argparse.Namespace | None = None) -> None:  # type: ignore[no-untyped-def]
     print(f"played {summary.seconds:.2f} s: {summary.frames} frames, {summary.actions} actions")
     if summary.clamped_frames:
         print(f"note: {summary.clamped_frames} frames had a limb target out of reach (clamped)")
@@ -240,6 +351,10 @@ def _report(summary) -> None:  # type: ignore[no-untyped-def]
         print(f"bvh: {path}")
     for refusal in summary.refusals:
         print(f"planner: {refusal}")
+    if args is not None and getattr(args, "frames", None) is not None:
+        print(f"frames: {args.frames}/frame_*.png")
+    if args is not None and getattr(args, "video", None) is not None:
+        print(f"video: {args.video}")
 
 
 def cmd_play(args: argparse.Namespace) -> int:
@@ -247,10 +362,8 @@ def cmd_play(args: argparse.Namespace) -> int:
 
     _check_outputs(args)
     plays = load_plays(args.files)
-    if not args.headless:
-        print(f"{PROG}: note: this version has no window yet; running headless", file=sys.stderr)
     options = _options(args)
-    _report(run_plays(plays, options))
+    _report(run_plays(plays, options, _view(args)), args)
     return 0
 
 
@@ -263,11 +376,9 @@ def cmd_replay(args: argparse.Namespace) -> int:
     recording = load_midi(args.file)
     mapping = default_mapping() if args.mapping is None else load_mapping(args.mapping)
     options = _options(args)
-    if not args.headless:
-        print(f"{PROG}: note: this version has no window yet; running headless", file=sys.stderr)
-    summary = replay(recording, mapping, options)
+    summary = replay(recording, mapping, options, _view(args))
     print(f"replayed {args.file}: {summary.hits} hits")
-    _report(summary)
+    _report(summary, args)
     return 0
 
 
@@ -294,14 +405,13 @@ def cmd_live(args: argparse.Namespace) -> int:
         raise ArgumentError(
             "live", "", "give --port NAME or --virtual NAME (see rhycap-live ports)"
         )
-    if not args.headless:
-        print(f"{PROG}: note: this version has no window yet; running headless", file=sys.stderr)
+    view = _view(args, live=True)
     live = LiveOptions(
         tuple(args.port), tuple(args.virtual), args.midi_api, args.record, args.drums_out
     )
-    summary = run_live(mapping, play, _options(args), live)
+    summary = run_live(mapping, play, _options(args), live, view)
     print(f"live: {summary.hits} hits, {summary.actions} actions in {summary.seconds:.1f} s")
-    _report(summary)
+    _report(summary, args)
     return 0
 
 

@@ -1,4 +1,4 @@
-"""Shared fixtures: a real JACK server for the MIDI port tests.
+"""Shared fixtures: a real JACK server for the MIDI port tests, headless OpenGL for the show.
 
 Tests that need a system part (a JACK server) skip with a reason that says how to install it
 where it is missing; with ``RHYCAP_REQUIRE_SYSTEM=1`` (CI, which can always install it) such
@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 import time
 from collections.abc import Iterator
 
@@ -68,3 +69,25 @@ def jack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
             server.terminate()
             server.wait(timeout=10)
         log_file.close()
+
+
+_GL_PROBE = (
+    "import pyglet; pyglet.options['headless'] = True; import pyglet.window; "
+    "pyglet.window.Window(16, 16, visible=False).close()"
+)
+
+
+@pytest.fixture(scope="session")
+def headless_gl() -> None:
+    """Headless OpenGL (pyglet's EGL mode on Mesa), selected for this test process."""
+    probe = subprocess.run(
+        [sys.executable, "-c", _GL_PROBE], capture_output=True, text=True, timeout=120
+    )
+    if probe.returncode != 0:
+        _missing(
+            "no headless OpenGL (EGL on Mesa): install it with `apt-get install libegl1 "
+            f"libgl1-mesa-dri` (make test does): {probe.stderr.strip()[-200:]}"
+        )
+    from rhycap_live.show.gl_setup import use_headless
+
+    use_headless(True)

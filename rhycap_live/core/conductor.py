@@ -57,7 +57,7 @@ class LionState:
 @dataclass
 class _Slot:
     quantiser: Quantiser = field(default_factory=Quantiser)
-    pending: dict[tuple[float, float, int], tuple[ActionCode, float, float]] = field(
+    pending: dict[tuple[float, float, int], tuple[ActionCode, float, float, str]] = field(
         default_factory=dict
     )
 
@@ -150,8 +150,8 @@ class Conductor:
         out, self._ready = self._ready, []
         for (lion, kind), slot in sorted(self._slots.items()):
             for s in slot.quantiser.take_due(t):
-                code, ex, timing = slot.pending.pop(id_of(s))
-                out.append(self._command(lion, kind, code, s, ex, timing))
+                code, ex, timing, source = slot.pending.pop(id_of(s))
+                out.append(self._command(lion, kind, code, s, ex, timing, source))
         out.sort(key=lambda c: c.t)
         return out
 
@@ -174,14 +174,26 @@ class Conductor:
         elif binding.command == "exaggeration":
             self.state[lion].ex = binding.level(event.value)
 
-    def _note(self, event: MidiEvent, b: Binding, lion: int) -> None:
+    def press(self, t: float, binding: Binding, lion: int, velocity: int = 100) -> None:
+        """A command from the keyboard or the mouse at ``t`` seconds, taken like a pad hit
+        of ``velocity`` bound to ``binding`` (same state, grid and quantiser; its commands
+        carry the source ``key``)."""
+        if 0 <= lion < self.lions:
+            event = MidiEvent(t, "keyboard", "note_on", channel=0, velocity=velocity)
+            self._note(event, binding, lion, "key")
+
+    def send(self, command: Command) -> None:
+        """Hand ``command`` (a clicked goal) over with the next ``due``, as it is."""
+        self._ready.append(command)
+
+    def _note(self, event: MidiEvent, b: Binding, lion: int, source: str = "midi") -> None:
         state = self.state[lion]
         if b.command == "step":
             side = 1 if state.right_next else 2
             state.right_next = not state.right_next
-            self._action(event, b, lion, "stance", state.form, side)
+            self._action(event, b, lion, "stance", state.form, side, source)
         elif b.command == "gesture":
-            self._action(event, b, lion, "gesture", b.form or 1, b.facing or 1)
+            self._action(event, b, lion, "gesture", b.form or 1, b.facing or 1, source)
         elif b.command == "stance":
             state.form = b.form or state.form
         elif b.command == "accent":
@@ -191,12 +203,19 @@ class Conductor:
             if bpm is not None and not self.clock.running:
                 self.set_tempo(event.t, bpm, "tap")
         elif b.command == "goal":
-            self._ready.append(GoalCommand(event.t, lion, None, "midi", b.direction))
+            self._ready.append(GoalCommand(event.t, lion, None, source, b.direction))
         elif b.command == "phrase":
             self._phrase(event, b, lion)
 
     def _action(
-        self, event: MidiEvent, b: Binding, lion: int, kind: ActionKind, form: int, side: int
+        self,
+        event: MidiEvent,
+        b: Binding,
+        lion: int,
+        kind: ActionKind,
+        form: int,
+        side: int,
+        source: str,
     ) -> None:
         state = self.state[lion]
         e = self.mapping.exaggeration(b, event.velocity)
@@ -209,10 +228,17 @@ class Conductor:
         scheduled = slot.quantiser.hit(event.t, b.duration, self.grid, self.busy(lion, kind))
         if scheduled.replaced is not None:
             slot.pending.pop(id_of(scheduled.replaced), None)
-        slot.pending[id_of(scheduled)] = (code, ex, state.timing)
+        slot.pending[id_of(scheduled)] = (code, ex, state.timing, source)
 
     def _command(
-        self, lion: int, kind: ActionKind, code: ActionCode, s: Scheduled, ex: float, timing: float
+        self,
+        lion: int,
+        kind: ActionKind,
+        code: ActionCode,
+        s: Scheduled,
+        ex: float,
+        timing: float,
+        source: str,
     ) -> ActionCommand:
         return ActionCommand(
             t=s.start,
@@ -222,7 +248,7 @@ class Conductor:
             tempo_bpm=s.tempo_bpm,
             ex=ex,
             timing=timing,
-            source="midi",
+            source=source,
             length_s=s.length,
         )
 

@@ -182,6 +182,11 @@ class Director:
         """Number of commands not started yet."""
         return len(self._queue)
 
+    def upcoming(self, until: float) -> list[Command]:
+        """The queued commands due by ``until`` seconds, in time order (what the show's lane
+        draws ahead of the beat; the queue is not changed)."""
+        return [c for _, _, c in sorted(e for e in self._queue if e[0] <= until)]
+
     def advance(self, t: float) -> Frame:
         """Start the commands due by ``t`` and return the troupe's frame at ``t`` seconds."""
         records: list[ActionRecord] = []

@@ -17,7 +17,16 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-from ..app import OPEN_STAGE, RunOptions, RunSummary, build_director, load_phrases, resolve_stage
+from ..app import (
+    OPEN_STAGE,
+    RunOptions,
+    RunSummary,
+    Show,
+    ViewFactory,
+    build_director,
+    load_phrases,
+    resolve_stage,
+)
 from ..app import run_frames as _run_frames
 from ..core.commands import Command, PlaySettings
 from ..core.conductor import Conductor, HitRecord
@@ -62,9 +71,14 @@ class _Stop:
 
 
 def run_live(
-    mapping: Mapping, play: Play | None, options: RunOptions, live: LiveOptions
+    mapping: Mapping,
+    play: Play | None,
+    options: RunOptions,
+    live: LiveOptions,
+    view: ViewFactory | None = None,
 ) -> RunSummary:
-    """Run the show until ``options.seconds`` or a signal; returns what it did."""
+    """Run the show until ``options.seconds``, a signal or the window's closing; returns
+    what it did. With a ``view`` (the window) port trouble is shown on screen too."""
     _, api = pick_api(live.midi_api)
     start = time.monotonic()
 
@@ -118,11 +132,29 @@ def run_live(
                 drums.send_due(now())
         return hits, commands
 
+    shown_view = None
+    if view is not None:
+        show = Show(
+            director,
+            stage,
+            conductor,
+            plays,
+            None,
+            options.seconds,
+            options.fps,
+            ports=lambda: [(p.name, p.status.state) for p in inputs],
+            settings=options.settings,
+            clock=now,
+        )
+        shown_view = view(show)
+
     with _Stop() as stop:
 
         def pace(t: float) -> bool:
             if stop.requested:
                 return False
+            if shown_view is not None:
+                return shown_view.pace(t) and not stop.requested
             wait = t - now()
             if wait > 0:
                 time.sleep(wait)
@@ -133,7 +165,9 @@ def run_live(
             "mapping": {"name": mapping.name, "source": mapping.source},
         }
         try:
-            return _run_frames(director, stage, options.seconds, options, header, feed, pace)
+            return _run_frames(
+                director, stage, options.seconds, options, header, feed, pace, shown_view
+            )
         finally:
             for port in inputs:
                 port.close()

@@ -1,0 +1,65 @@
+"""One whole lion as a single skinned model: both dancers' bodies, the lion head (shell, jaw,
+eyelids) and the costume, each vertex on up to four of the lion's bones.
+
+The show draws every lion of a palette with one instanced draw: ``lion_mesh`` is built once
+per palette, ``lion_bones`` gives all lions' bone matrices each frame, batched.
+
+Bones (``B = BONES``): ``0 .. J-1`` the head dancer's joints, ``J .. 2J-1`` the tail
+dancer's, then the lion head, its jaw and its eyelids, then the costume's influences (each
+already multiplied by its inverse bind matrix). Shapes: ``L`` lions; matrices
+``(L, B, 4, 4)``; mesh bones and weights ``(V, 4)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.body import Body, J
+from ..core.pose_solver import PoseBatch
+from .dancer import SEGMENTS, joint_matrices, segment_colour, segment_mesh
+from .mesh import Mesh, merge
+from .palette import LionPalette
+
+Array = NDArray[np.float64]
+
+HEAD_DANCER, TAIL_DANCER = 0, J
+FIXED_BONES = 2 * J
+
+
+def dancer_mesh(body: Body, palette: LionPalette, first_bone: int) -> tuple[Mesh, Array]:
+    """A dancer's segments coloured for ``palette``, and each vertex's bone ``(V,)``
+    (its segment's joint, counted from ``first_bone``)."""
+    meshes = [segment_mesh(s, body).coloured(segment_colour(s, palette)) for s in SEGMENTS]
+    bones = np.concatenate(
+        [
+            np.full(m.vertices, first_bone + s.joint, np.float64)
+            for s, m in zip(SEGMENTS, meshes, strict=True)
+        ]
+    )
+    return merge(meshes), bones
+
+
+def rigid(bones: Array) -> tuple[Array, Array]:
+    """``(V, 4)`` bone indices and weights of vertices each rigidly on one bone."""
+    b = np.zeros((bones.shape[0], 4))
+    b[:, 0] = bones
+    w = np.zeros((bones.shape[0], 4))
+    w[:, 0] = 1.0
+    return b, w
+
+
+def lion_mesh(body: Body, palette: LionPalette) -> tuple[Mesh, Array, Array]:
+    """The whole lion in ``palette``: mesh, bone indices ``(V, 4)`` and weights ``(V, 4)``."""
+    parts = [dancer_mesh(body, palette, HEAD_DANCER), dancer_mesh(body, palette, TAIL_DANCER)]
+    mesh = merge([m for m, _ in parts])
+    bones, weights = rigid(np.concatenate([b for _, b in parts]))
+    return mesh, bones, weights
+
+
+def lion_bones(poses: PoseBatch, t: float) -> Array:
+    """``(L, B, 4, 4)`` the bone matrices of every lion at ``t`` seconds (dancers ``2k``
+    and ``2k + 1`` are lion ``k``)."""
+    joints = joint_matrices(poses.positions, poses.world)  # (N, J, 4, 4)
+    lions = joints.shape[0] // 2
+    return joints.reshape(lions, 2 * J, 4, 4)

@@ -1,0 +1,32 @@
+"""Choosing how pyglet reaches OpenGL, before ``pyglet.window`` is imported: a real window
+on the desktop's display, or headless EGL (offline renders, tests, no display).
+
+No GL here; importing this module does not import ``pyglet.window``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+
+class NoDisplayError(RuntimeError):
+    """A window was asked for where there is no display."""
+
+
+def display_available() -> bool:
+    """Whether a desktop display is there to open a window on (X11 or Wayland)."""
+    if sys.platform in ("win32", "darwin"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def use_headless(headless: bool) -> None:
+    """Make pyglet render headless through EGL (True) or open real windows (False). Must
+    come before the first ``import pyglet.window``; a later different choice is an error."""
+    import pyglet
+
+    if "pyglet.window" in sys.modules and bool(pyglet.options["headless"]) != headless:
+        raise RuntimeError("pyglet.window was imported before the headless choice was made")
+    pyglet.options["headless"] = headless
+    pyglet.options["shadow_window"] = False

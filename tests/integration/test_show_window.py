@@ -1,0 +1,177 @@
+"""The show's window in headless mode (pyglet over EGL on Mesa): it draws the run, reacts to
+keys, clicks and resizes, and never changes the trace by only watching.
+
+The window's wall clock and sleep are stepped by hand, so these runs are deterministic.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rhycap_live.app import RunOptions, Show, run_plays
+from rhycap_live.core.conductor import HitRecord
+from rhycap_live.core.director import Frame
+from rhycap_live.formats.play import load_play
+from rhycap_live.formats.stage import load_stage
+
+pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("headless_gl")]
+
+REPO = Path(__file__).resolve().parents[2]
+SNEAKING = REPO / "plays" / "sneaking_lion.toml"
+COURTYARD = REPO / "plays" / "stages" / "courtyard.toml"
+
+
+class ManualClock:
+    """A wall clock that moves only when the window sleeps."""
+
+    def __init__(self) -> None:
+        self.now = 100.0
+
+    def __call__(self) -> float:
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.now += max(seconds, 1e-4)
+
+
+Step = tuple[float, Callable[["object"], None]]
+
+
+def send(w: object, event: str, *args: object) -> None:
+    """Dispatch a window event as pyglet would (it queues them until dispatch_events)."""
+    w.window.dispatch_event(event, *args)  # type: ignore[attr-defined]
+    w.window.dispatch_events()  # type: ignore[attr-defined]
+
+
+def run_window(
+    tmp_path: Path, seconds: float, script: Sequence[Step] = (), size: tuple[int, int] = (480, 270)
+) -> tuple[Path, list[object]]:
+    """Run the sneaking lion on the courtyard in a hidden window; ``script`` gives
+    ``(t, action(window))`` steps done once the frame at ``t`` has been seen. Returns the
+    trace and the window (closed)."""
+    from rhycap_live.show.window import ShowWindow
+
+    windows: list[object] = []
+    pending = sorted(script, key=lambda s: s[0])
+
+    class Scripted(ShowWindow):
+        def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
+            super().observe(frame, hits)
+            while pending and frame.t >= pending[0][0] - 1e-9:
+                pending.pop(0)[1](self)
+
+    def factory(show: Show) -> Scripted:
+        clock = ManualClock()
+        window = Scripted(show, size, clock=clock, sleep=clock.sleep, visible=False)
+        windows.append(window)
+        return window
+
+    trace = tmp_path / "window.jsonl"
+    options = RunOptions(seconds=seconds, trace=trace, stage=load_stage(COURTYARD))
+    run_plays([load_play(SNEAKING)], options, factory)
+    return trace, windows
+
+
+def headless_trace(tmp_path: Path, seconds: float) -> Path:
+    trace = tmp_path / "headless.jsonl"
+    options = RunOptions(seconds=seconds, trace=trace, stage=load_stage(COURTYARD))
+    run_plays([load_play(SNEAKING)], options)
+    return trace
+
+
+def test_watching_in_a_window_leaves_the_trace_byte_identical(tmp_path: Path) -> None:
+    shots: list[np.ndarray] = []
+    script = [(t, lambda w: shots.append(w.screenshot())) for t in (0.5, 1.5)]
+    trace, _ = run_window(tmp_path, 2.0, script)
+    assert trace.read_bytes() == headless_trace(tmp_path, 2.0).read_bytes()
+    # and it did draw: not blank, and the picture changes as the lion dances
+    for shot in shots:
+        assert shot.shape == (270, 480, 3)
+        assert shot.std() > 20
+    assert np.abs(shots[0].astype(int) - shots[1].astype(int)).mean() > 1.0
+
+
+def test_a_click_on_the_floor_sets_the_goal_through_the_pipeline(tmp_path: Path) -> None:
+    target = np.array([-1.5, 0.0, 2.0])
+
+    def click(w: object) -> None:
+        from rhycap_live.show.window import ShowWindow
+
+        assert isinstance(w, ShowWindow)
+        fb_w, fb_h = w.view.size
+        x, y = w.view.camera.pixel(target, fb_w, fb_h)
+        send(w, "on_mouse_press", round(x), round(y), 1, 0)
+        send(w, "on_mouse_release", round(x), round(y), 1, 0)
+
+    trace, _ = run_window(tmp_path, 2.5, [(1.0, click)])
+    plans = [json.loads(line) for line in trace.read_text().splitlines() if '"plan"' in line]
+    later = [p for p in plans if p["t"] >= 1.0]
+    assert later, "the click made no plan"
+    goal = later[0]["goal"]
+    assert abs(goal[0] - target[0]) < 0.03 and abs(goal[1] - target[2]) < 0.03
+    assert later[0]["path"] is not None
+
+
+def test_keys_are_commands_with_source_key(tmp_path: Path) -> None:
+    from pyglet.window import key
+
+    def press(symbol: int) -> Callable[[object], None]:
+        return lambda w: send(w, "on_key_press", symbol, 0)
+
+    script = [(0.2, press(key._2)), (0.25, press(key.SPACE)), (0.3, press(key.W))]
+    trace, _ = run_window(tmp_path, 2.0, script)
+    actions = [json.loads(line) for line in trace.read_text().splitlines() if '"action"' in line]
+    keyed = [a for a in actions if a["source"] == "key"]
+    stances = [a for a in keyed if a["kind"] == "stance"]
+    gestures = [a for a in keyed if a["kind"] == "gesture"]
+    assert stances and stances[0]["code"][0] == "2"  # the form key 2 chose
+    assert gestures and gestures[0]["code"][0] == "2"  # W is gesture 2
+    assert all(a["t_start"] >= 0.25 for a in keyed)
+    # on the grid: every keyed action starts on a sixteenth line of the play's 92 BPM
+    sixteenth = 60.0 / 92.0 / 4.0
+    for a in keyed:
+        assert abs(a["t_start"] / sixteenth - round(a["t_start"] / sixteenth)) < 1e-6
+
+
+def test_tempo_keys_and_help_and_camera(tmp_path: Path) -> None:
+    from pyglet.window import key
+
+    seen: dict[str, object] = {}
+
+    def keys(w: object) -> None:
+        from rhycap_live.show.window import ShowWindow
+
+        assert isinstance(w, ShowWindow)
+        before = w.show.conductor.bpm(w.now())
+        for symbol in (key.PLUS, key.PLUS, key.TAB, key.F1):
+            send(w, "on_key_press", symbol, 0)
+        seen["bpm"] = (before, w.show.conductor.bpm(w.now()), w.show.conductor.tempo_source)
+        seen["camera"] = w.view.camera.mode
+        w.draw()
+        seen["help"] = w.screenshot()
+
+    run_window(tmp_path, 1.0, [(0.5, keys)])
+    before, after, source = seen["bpm"]  # type: ignore[misc]
+    assert after == pytest.approx(before + 8.0) and source == "fixed"
+    assert seen["camera"] == "follow"
+    help_shot = seen["help"]
+    assert isinstance(help_shot, np.ndarray) and help_shot.mean() < 90  # dimmed by the overlay
+
+
+def test_a_resize_redraws_at_the_new_size(tmp_path: Path) -> None:
+    shots: list[np.ndarray] = []
+
+    def resize(w: object) -> None:
+        w.window.set_size(320, 200)  # type: ignore[attr-defined]
+        send(w, "on_resize", 320, 200)
+        w.draw()  # type: ignore[attr-defined]
+        shots.append(w.screenshot())  # type: ignore[attr-defined]
+
+    run_window(tmp_path, 1.0, [(0.5, resize)])
+    assert shots[0].shape == (200, 320, 3)
+    assert shots[0].std() > 20
