@@ -19,8 +19,10 @@ from .formats.errors import ArgumentError, UserInputError
 
 PROG = "rhycap-live"
 REPO = Path(__file__).resolve().parent.parent
-BUNDLED_PLAYS = ("sneaking_lion", "lion_awakes", "procession", "greeting_the_greens")
+DEMO_SESSION = "courtyard_jam.mid"
 DEMO_STAGE = "courtyard.toml"
+#: The demo's video where there is no display: this much of the session, at this rate.
+DEMO_SECONDS, DEMO_FPS = 16.0, 30.0
 
 
 class _Parser(argparse.ArgumentParser):
@@ -238,8 +240,26 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", type=Path, required=True, metavar="FILE.png", help="the image")
     plot.add_argument("--lion", type=int, default=0, help="which lion (default 0)")
 
-    demo = sub.add_parser("demo", help="the main job on bundled data")
+    demo = sub.add_parser(
+        "demo",
+        help="replay the bundled drum session on the bundled stage (a window, or a video "
+        "where there is no display)",
+    )
     demo.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder")
+    demo.add_argument(
+        "--video-only", action="store_true", help="render the video even where a display is"
+    )
+    demo.add_argument(
+        "--seconds",
+        type=_number("--seconds", 0, 3600, True),
+        default=DEMO_SECONDS,
+        metavar="S",
+        help=f"how much of the session the video shows (default {DEMO_SECONDS:g})",
+    )
+    demo.add_argument(
+        "--size", type=_size, default=(960, 540), metavar="WxH",
+        help="the video's size (default 960x540)",
+    )  # fmt: skip
 
     bench = sub.add_parser("bench", help="benchmarks: engine throughput, IK beside ikpy")
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="[engine] [--quick] [--json FILE]")
@@ -462,21 +482,40 @@ def cmd_recover(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from .app import RunOptions, load_plays, run_plays
+    """Replay the bundled drum session on the bundled stage: in the window where there is a
+    display, else rendered to a short video (with its drum sound) whose path is printed."""
+    from .app import RunOptions, replay
+    from .formats.mapping import default_mapping
+    from .formats.smf import load_midi
     from .formats.stage import load_stage
+    from .show.gl_setup import display_available
 
-    paths = [REPO / "plays" / f"{name}.toml" for name in BUNDLED_PLAYS]
+    session = REPO / "sessions" / DEMO_SESSION
     stage_path = REPO / "plays" / "stages" / DEMO_STAGE
-    missing = [p for p in [*paths, stage_path] if not p.exists()]
+    missing = [p for p in (session, stage_path) if not p.exists()]
     if missing:
         raise ArgumentError(str(missing[0]), "", "bundled file not found (run from a checkout)")
     out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    windowed = not args.video_only and display_available()
+    seconds = None if windowed else args.seconds
     options = RunOptions(
-        trace=out / "demo.jsonl", export=out / "demo.bvh", stage=load_stage(stage_path)
+        fps=60.0 if windowed else DEMO_FPS,
+        seconds=seconds,
+        trace=out / "demo.jsonl",
+        export=out / "demo.glb",
+        stage=load_stage(stage_path),
     )
-    names = ", ".join(p.name for p in paths)
-    print(f"demo: playing {names} headless on the stage {stage_path.name}")
-    _report(run_plays(load_plays(paths), options))
+    view_args = argparse.Namespace(
+        command="demo", frames=None, video=None if windowed else out / "demo.mp4",
+        headless=False, size=args.size, camera=None, no_hud=False, fullscreen=False,
+        seconds=seconds,
+    )  # fmt: skip
+    where = "in the window" if windowed else f"to {view_args.video} (no display here)"
+    print(f"demo: replaying {session.name} on the stage {stage_path.name} {where}")
+    summary = replay(load_midi(session), default_mapping(), options, _view(view_args))
+    print(f"replayed {summary.hits} hits")
+    _report(summary, view_args)
     return 0
 
 

@@ -456,9 +456,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "what",
         nargs="?",
-        choices=("all", "engine", "ik", "planner", "live"),
+        choices=("all", "engine", "ik", "planner", "live", "render"),
         default="all",
-        help="which benchmark to run (default: all = engine, ik and planner; live needs a"
+        help="which benchmark to run (default: all = engine, ik, planner and render; live needs a"
         " running JACK server or ALSA sequencer, so only `bench live` runs it)",
     )
     parser.add_argument(
@@ -469,10 +469,10 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def run(argv: Sequence[str] | None = None) -> int:
-    """``rhycap-live bench [all|engine|ik|planner|live] [--quick] [--json FILE]``; prints the
-    report. ``all`` is engine, ik and planner: ``live`` (MIDI through a virtual port,
-    :mod:`rhycap_live.bench.live`) needs a MIDI server running, so it runs only when asked
-    for (without one it prints how to start JACK and returns 0).
+    """``rhycap-live bench [all|engine|ik|planner|live|render] [--quick] [--json FILE]``;
+    prints the report. ``all`` is engine, ik, planner and render: ``live`` (MIDI through a
+    virtual port, :mod:`rhycap_live.bench.live`) needs a MIDI server running, so it runs only
+    when asked for (without one it prints how to start JACK and returns 0).
 
     ``argv`` is what follows ``bench`` on the command line (``sys.argv[1:]`` if None).
     Returns 0 when the benchmarks ran (whether or not they met their targets), 2 on bad
@@ -537,6 +537,13 @@ def run(argv: Sequence[str] | None = None) -> int:
         out["live"] = live_res
         print()
         print("\n".join(live_bench.report_lines(live_res)))
+    if args.what in ("all", "render"):
+        from . import render as render_bench  # pyglet: only when asked for
+
+        render_res = render_bench.bench_render(args.quick)
+        out["render"] = render_res
+        print()
+        print("\n".join(render_bench.report_lines(render_res)))
     if args.json is not None:
         args.json.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
         print(f"\nwrote {args.json}")

@@ -6,6 +6,8 @@ Times in seconds of run time; samples float32 at ``RATE`` Hz.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..app import Show
 from ..core.conductor import HitRecord
 from .soundtrack import Sound, hit_sounds, play_sounds
@@ -15,7 +17,10 @@ RATE = 48000
 
 def sounds_of(show: Show) -> list[Sound]:
     """What the run sounds: a replay's recorded note-ons through the GM kit, else the beat
-    tracks of its plays at the run's tempo."""
+    tracks of its plays at the run's tempo. A live show sounds nothing here (the kit has its
+    own sound; a ``--play``'s tracks follow the clock and sound through ``--drums-out``)."""
+    if show.clock is not None:
+        return []
     if show.recording is not None:
         hits = [
             HitRecord(e.t, e.port, e.channel, e.note, e.velocity, None, None)
@@ -24,3 +29,55 @@ def sounds_of(show: Show) -> list[Sound]:
         ]
         return hit_sounds(hits)
     return play_sounds(show.plays, show.settings)
+
+
+class WindowAudio:
+    """Sounds the run's hits through pyglet's audio as the window's frames pass them.
+
+    ``enabled`` is False (and ``reason`` says why) where pyglet finds no sound device (it
+    falls back to its silent driver): the show goes on without sound. Each distinct hit is
+    synthesised once and kept as a static source.
+    """
+
+    def __init__(self, sounds: list[Sound]) -> None:
+        self.sounds = sorted(sounds, key=lambda s: s.t)
+        self.cursor = 0
+        self.enabled = False
+        self.reason = ""
+        self._sources: dict[tuple[str, float, float], object] = {}
+        self._players: list[object] = []
+        try:
+            import pyglet.media
+
+            driver = pyglet.media.get_audio_driver()  # type: ignore[no-untyped-call]
+        except Exception as err:  # a broken audio stack is no reason to stop the show
+            self.reason = f"no sound: {err}"
+            return
+        if driver is None or type(driver).__name__ == "SilentDriver":
+            self.reason = "no sound device: the drum tracks are silent"
+            return
+        self.enabled = bool(self.sounds)
+
+    def play_until(self, t: float) -> None:
+        """Start every sound due by ``t`` seconds of run time (those long past are skipped)."""
+        while self.cursor < len(self.sounds) and self.sounds[self.cursor].t <= t:
+            sound = self.sounds[self.cursor]
+            self.cursor += 1
+            if self.enabled and t - sound.t < 0.1:
+                self._players.append(self._source(sound).play())  # type: ignore[attr-defined]
+        if len(self._players) > 64:
+            self._players = self._players[-32:]
+
+    def _source(self, sound: Sound) -> object:
+        from pyglet.media.codecs.base import AudioFormat, StaticMemorySource
+
+        from .sounds import render
+
+        key = (sound.instrument, round(sound.velocity, 3), round(sound.length_s, 3))
+        source = self._sources.get(key)
+        if source is None:
+            samples = render(sound.instrument, key[1], key[2], RATE)
+            pcm = (np.clip(samples, -1.0, 1.0) * 32767).astype("<i2").tobytes()
+            source = StaticMemorySource(pcm, AudioFormat(1, 16, RATE))
+            self._sources[key] = source
+        return source

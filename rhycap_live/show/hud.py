@@ -35,8 +35,6 @@ ROW_COLOURS = {
     "ahead": (120, 150, 220, 160),
 }
 ROWS = ("hit", "stance", "gesture", "ahead")
-#: Items the lane can show at once (a pool of shapes reused every frame).
-LANE_POOL = 96
 
 HELP = """\
 Keys (they drive the selected lion, through the same conductor as the drum pads)
@@ -66,6 +64,18 @@ def _slider_images(
         pyglet.image.ImageData(width, height, "RGBA", bar.tobytes()),
         pyglet.image.ImageData(height // 2, height, "RGBA", knob.tobytes()),
     )
+
+
+def _rgba(colour: tuple[int, int, int, int]) -> tuple[float, float, float, float]:
+    """An sRGB byte colour as linear RGB and alpha 0..1 (the FLAT program re-encodes it)."""
+    r, g, b, a = (c / 255.0 for c in colour)
+    return (r**2.2, g**2.2, b**2.2, a)
+
+
+def _set(label: Label, text: str) -> None:
+    """Change a label's text only when it changed (each change lays the text out anew)."""
+    if label.text != text:
+        label.text = text
 
 
 class Hud:
@@ -142,7 +152,7 @@ class Hud:
             )
             for r in ROWS
         ]
-        self.pool = [shapes.Rectangle(0, 0, 1, 1, batch=b, group=g) for _ in range(LANE_POOL)]
+        self.quads = (np.zeros((0, 4)), np.zeros((0, 4)))
         self.slider_labels = [
             Label(n, font_name=FONT, font_size=10, color=WHITE, anchor_y="center", batch=b, group=g)
             for n in ("exaggeration", "timing")
@@ -222,60 +232,63 @@ class Hud:
             lines.append(f"{mark} lion {lion}: {stance} / {gesture}")
         if lions > 6:
             lines.append(f"  ... {lions - 6} more lions")
-        self.names.text = "\n".join(lines)
-        self.messages.text = "\n".join(w.shown_messages())
+        _set(self.names, "\n".join(lines))
+        _set(self.messages, "\n".join(w.shown_messages()))
         self._lane(status.line)
 
     def _lane(self, line: int) -> None:
+        """Lay the lane out as rectangles ``self.quads`` (pixels): column lines one per
+        sixteenth (brighter on beats, brightest on bars) scrolling past the beat line, and
+        the watch's lane items on their rows."""
         w = self.watch
         six = w.sixteenth()
         span = LANE_BEHIND + LANE_AHEAD
         scale = (self.lane_x1 - self.lane_x0) / span
         now_x = self.lane_x0 + LANE_BEHIND * scale
-
-        def x_of(t: float) -> float:
-            return now_x + (t - w.t) / six * scale
-
-        # column lines: one per sixteenth, brighter on beats, brightest on bars
-        phase = (w.t / six) % 1.0
-        for k, col in enumerate(self.columns):
-            lines_ago = LANE_BEHIND + 1 - k
-            index = line - lines_ago
-            x = now_x + (-lines_ago - phase + (1.0 if phase > 0.5 else 0.0)) * scale
-            visible = self.lane_x0 <= x <= self.lane_x1
-            col.position = (x, 4)
-            col.width, col.height = (2 if index % 16 == 0 else 1), self.lane_h
-            col.opacity = (
-                (110 if index % 16 == 0 else 60 if index % 4 == 0 else 25) if visible else 0
-            )
-        self.now_line.position = (now_x, 2)
-        self.now_line.height = self.lane_h + 4
-        items = w.lane(self.lion)
-        for k, shape in enumerate(self.pool):
-            if k >= len(items):
-                shape.opacity = 0
-                continue
-            item = items[k]
+        line_t = w.line_time(line)
+        j = np.arange(-LANE_BEHIND - 1, LANE_AHEAD + 2)
+        index = line + j
+        x = now_x + ((line_t - w.t) / six + j) * scale
+        keep = (x >= self.lane_x0) & (x <= self.lane_x1)
+        x, index = x[keep], index[keep]
+        bar, beat = index % 16 == 0, index % 4 == 0
+        alpha = np.where(bar, 0.45, np.where(beat, 0.25, 0.1))
+        rects = [np.column_stack([x, x + np.where(bar, 2.0, 1.0), np.full(len(x), 4.0),
+                                  np.full(len(x), 4.0 + self.lane_h)])]  # fmt: skip
+        colours = [np.column_stack([np.ones((len(x), 3)), alpha])]
+        rects.append(np.array([[now_x, now_x + 2, 2.0, 6.0 + self.lane_h]]))
+        colours.append(np.array([_rgba(GOLD)]))
+        for item in w.lane(self.lion):
             y = self.row_y[item.row]
-            x0 = max(self.lane_x0, x_of(item.t))
+            x0 = max(self.lane_x0, now_x + (item.t - w.t) / six * scale)
             if item.row == "hit":
-                x1 = x0 + 4
+                x1, h = x0 + 4, self.row_h * 0.8
                 colour = ROW_COLOURS["hit"] if item.mapped else DIM
-                h = self.row_h * 0.8
             else:
-                x1 = min(self.lane_x1, x_of(item.t + item.length)) - 2
+                end = now_x + (item.t + item.length - w.t) / six * scale
+                x1, h = min(self.lane_x1, end) - 2, self.row_h * 0.6
                 colour = ROW_COLOURS[item.row]
-                h = self.row_h * 0.6
-            if x1 <= x0 or x0 > self.lane_x1:
-                shape.opacity = 0
-                continue
-            shape.position = (x0, y + (self.row_h - h) / 2)
-            shape.width, shape.height = x1 - x0, h
-            shape.color = colour
+            if x1 > x0 and x0 <= self.lane_x1:
+                y0 = y + (self.row_h - h) / 2
+                rects.append(np.array([[x0, x1, y0, y0 + h]]))
+                colours.append(np.array([_rgba(colour)]))
+        self.quads = (np.concatenate(rects), np.concatenate(colours))
+
+    def quad_triangles(self) -> tuple[np.ndarray, np.ndarray]:
+        """The lane's rectangles as triangles for the ``FLAT`` program: positions ``(V, 3)``
+        in pixels and linear RGBA ``(V, 4)``."""
+        r, c = self.quads
+        x0, x1, y0, y1 = r.T
+        z = np.zeros_like(x0)
+        corners = np.stack(
+            [np.column_stack(p) for p in ((x0, y0, z), (x1, y0, z), (x1, y1, z),
+                                          (x0, y0, z), (x1, y1, z), (x0, y1, z))], axis=1
+        )  # fmt: skip
+        return corners.reshape(-1, 3), np.repeat(c, 6, axis=0)
 
     def draw(self) -> None:
+        """Draw the HUD as last updated (and the help overlay if it is on)."""
         if self.visible:
-            self.update()
             self.batch.draw()
         if self.help:
             self.help_batch.draw()

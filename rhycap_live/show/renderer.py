@@ -43,6 +43,20 @@ class SceneState:
     paths: list[Array] = field(default_factory=list)
 
 
+@dataclass(frozen=True)
+class Prepared:
+    """A frame's CPU work, ready to upload: ``bones (M, 4, 4)`` (identity, lions by palette
+    group, goals), where each group's and the goals' matrices start, and the decals."""
+
+    bones: Array
+    bases: list[int]
+    per_lion: int
+    goal_base: int
+    goals: int
+    decal_positions: Array
+    decal_colours: Array
+
+
 class Renderer:
     """The GPU side of the show for one stage and troupe (create it with a current context).
 
@@ -71,10 +85,13 @@ class Renderer:
         gb[:, 0] = goal_bone
         self.goal = LitModel(goal_mesh, gb)
         self.decals = FlatTriangles()
+        self.overlay_triangles = FlatTriangles()
+        self._ribbon_key: tuple[int, ...] | None = None
+        self._ribbon_cache = decals.paths([])
         self.bones = BoneBuffer()
 
-    def draw(self, scene: SceneState, camera: Camera, width: int, height: int) -> None:
-        """Draw ``scene`` into the bound framebuffer's ``width x height`` viewport."""
+    def prepare(self, scene: SceneState) -> Prepared:
+        """Everything the frame needs computed on the CPU (numpy; no GL calls)."""
         lion_mats = lion_bones(scene.poses, scene.t)  # (L, B, 4, 4)
         per_lion = lion_mats.shape[1]
         blocks = [np.eye(4)[None]]
@@ -87,8 +104,37 @@ class Renderer:
         goals = scene.goals
         if len(goals):
             blocks.append(goal_bones(goals, scene.t).reshape(-1, 4, 4))
-        self.bones.upload(np.concatenate(blocks))
+        pos, col = zip(
+            decals.shadows(scene.poses.root, scene.rest_heights),
+            self._ribbons(scene.paths),
+            decals.halos(goals, scene.t),
+            strict=True,
+        )
+        return Prepared(
+            np.concatenate(blocks),
+            bases,
+            per_lion,
+            base,
+            len(goals),
+            np.concatenate(pos),
+            np.concatenate(col),
+        )
 
+    def _ribbons(self, paths: list[Array]) -> tuple[Array, Array]:
+        """The paths' ribbons, built again only when the paths change (a replan)."""
+        key = tuple(id(p) for p in paths)
+        if self._ribbon_key != key:
+            self._ribbon_key = key
+            self._ribbon_cache = decals.paths(paths)
+        return self._ribbon_cache
+
+    def draw(self, scene: SceneState, camera: Camera, width: int, height: int) -> None:
+        """Draw ``scene`` into the bound framebuffer's ``width x height`` viewport."""
+        self.submit(self.prepare(scene), camera, width, height)
+
+    def submit(self, data: Prepared, camera: Camera, width: int, height: int) -> None:
+        """The GL side of ``draw``: upload and draw what ``prepare`` computed."""
+        self.bones.upload(data.bones)
         gl.glViewport(0, 0, width, height)
         gl.glClearColor(*SKY, 1.0)
         gl.glClear(gl.GL_COLOR_BUFFER_BIT | gl.GL_DEPTH_BUFFER_BIT)
@@ -105,19 +151,13 @@ class Renderer:
         lit["u_eye"] = tuple(float(v) for v in camera.eye())
         lit["u_bones"] = 0
         self._draw_lit(self.stage, 0, 1, 1)
-        for (model, members), first in zip(self.groups, bases, strict=True):
-            self._draw_lit(model, first, per_lion, len(members))
-        if len(goals):
-            self._draw_lit(self.goal, base, GOAL_BONES, len(goals))
+        for (model, members), first in zip(self.groups, data.bases, strict=True):
+            self._draw_lit(model, first, data.per_lion, len(members))
+        if data.goals:
+            self._draw_lit(self.goal, data.goal_base, GOAL_BONES, data.goals)
         lit.stop()
 
-        pos, col = zip(
-            decals.shadows(scene.poses.root, scene.rest_heights),
-            decals.paths(scene.paths),
-            decals.halos(goals, scene.t),
-            strict=True,
-        )
-        self.decals.update(np.concatenate(pos), np.concatenate(col))
+        self.decals.update(data.decal_positions, data.decal_colours)
         self.flat.use()
         self.flat["u_view_projection"] = vp_cols
         gl.glEnable(gl.GL_BLEND)
@@ -128,6 +168,27 @@ class Renderer:
         self.flat.stop()
         gl.glBindVertexArray(0)
         gl.glDisable(gl.GL_DEPTH_TEST)
+
+    def overlay(self, positions: Array, colours: Array, width: int, height: int) -> None:
+        """Draw flat RGBA triangles given in window pixels (``(V, 3)``, ``(V, 4)``) over the
+        picture: the HUD's lane."""
+        ortho = np.array(
+            [
+                [2.0 / width, 0, 0, -1.0],
+                [0, 2.0 / height, 0, -1.0],
+                [0, 0, -1.0, 0],
+                [0, 0, 0, 1.0],
+            ]
+        )
+        self.overlay_triangles.update(positions, colours)
+        self.flat.use()
+        self.flat["u_view_projection"] = tuple(float(v) for v in ortho.T.flatten())
+        gl.glDisable(gl.GL_DEPTH_TEST)
+        gl.glEnable(gl.GL_BLEND)
+        gl.glBlendFunc(gl.GL_SRC_ALPHA, gl.GL_ONE_MINUS_SRC_ALPHA)
+        self.overlay_triangles.draw()
+        self.flat.stop()
+        gl.glBindVertexArray(0)
 
     def _draw_lit(self, model: LitModel, base: int, bone_count: int, instances: int) -> None:
         self.lit["u_base"] = base
@@ -140,6 +201,7 @@ class Renderer:
         self.stage.delete()
         self.goal.delete()
         self.decals.delete()
+        self.overlay_triangles.delete()
         self.bones.delete()
         self.lit.delete()
         self.flat.delete()

@@ -4,6 +4,7 @@ framebuffer: the one drawing path the window, the offline frames and the video s
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from pyglet.math import Mat4
@@ -40,6 +41,7 @@ class StageView:
         self.size = size
         self.hud = Hud(watch, size[0], size[1], self._slider)
         self.selected = 0
+        self.timing: dict[str, float] = {}
         self.rest_heights = np.full(2 * director.lions, director.body.pelvis_rest_height)
         self.hud.set_sliders(*self._levels())
 
@@ -81,13 +83,20 @@ class StageView:
         self.camera.follow(np.array([middle[0], 0.8, middle[2]]), heading, blend)
 
     def draw(self, hud: bool = True) -> None:
-        """Draw the latest frame (and the HUD) into the bound framebuffer at ``size``."""
+        """Draw the latest frame (and the HUD) into the bound framebuffer at ``size``.
+        ``timing`` then holds the milliseconds spent on the CPU outside GL (``cpu_ms``:
+        the scene's numpy work and the HUD's text) and in GL calls (``gl_ms``)."""
         scene = self.scene()
         width, height = self.size
         if scene is None:
             return
+        t0 = time.perf_counter()
         self.follow(scene.poses)
-        self.renderer.draw(scene, self.camera, width, height)
+        prepared = self.renderer.prepare(scene)
+        if hud and self.hud.visible:
+            self.hud.update()
+        t1 = time.perf_counter()
+        self.renderer.submit(prepared, self.camera, width, height)
         if hud:
             window = self.window
             saved = window.projection  # type: ignore[attr-defined]
@@ -96,6 +105,10 @@ class StageView:
             )
             self.hud.draw()
             window.projection = saved  # type: ignore[attr-defined]
+            if self.hud.visible:
+                self.renderer.overlay(*self.hud.quad_triangles(), width, height)
+        t2 = time.perf_counter()
+        self.timing = {"cpu_ms": 1e3 * (t1 - t0), "gl_ms": 1e3 * (t2 - t1)}
 
     def delete(self) -> None:
         self.renderer.delete()

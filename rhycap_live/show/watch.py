@@ -144,9 +144,19 @@ class Watch:
         if c is None:
             bpm = self.fallback_bpm
             return Status(bpm, "play", int(t / sixteenth_seconds(bpm) + 1e-9), "none")
-        line, _ = c.grid.nearest_line(t)
+        line, line_t = c.grid.nearest_line(t)
+        if line_t > t + 1e-9:  # the beat shown is the last line passed, not the next one
+            line -= 1
         clock = c.clock.status(t)
         return Status(c.bpm(t), c.tempo_source, line, clock, tuple(self.ports()))
+
+    def line_time(self, line: int) -> float:
+        """When sixteenth line ``line`` falls, seconds (on the conductor's grid)."""
+        c = self.conductor
+        if c is None:
+            return line * self.sixteenth()
+        time = c.clock.line_time(line) if c.clock.running else None
+        return c.free.line_time(line) if time is None else time
 
     def sixteenth(self) -> float:
         """The length of a sixteenth now, seconds."""

@@ -23,6 +23,7 @@ from ..core.commands import GoalCommand
 from ..core.conductor import HitRecord
 from ..core.director import Frame
 from ..core.mapping import Binding, parse_command
+from .audio import WindowAudio, sounds_of
 from .gl_objects import OffscreenTarget
 from .stage_view import StageView
 from .watch import Watch
@@ -71,6 +72,7 @@ class ShowWindow:
         clock: seconds of wall time (default ``time.monotonic``; a live run passes its own).
         sleep: waits that many seconds (default ``time.sleep``).
         visible: show the window (False: a hidden one, for headless tests).
+        draw_rate: at most this many drawn frames a second of wall time.
     """
 
     def __init__(
@@ -81,8 +83,10 @@ class ShowWindow:
         clock: Callable[[], float] | None = None,
         sleep: Callable[[float], None] = time.sleep,
         visible: bool = True,
+        draw_rate: float = DRAW_RATE,
     ) -> None:
         self.show = show
+        self.draw_period = 1.0 / draw_rate
         self.clock = clock or show.clock or time.monotonic
         self._sleep = sleep
         self._start: float | None = None if show.clock is None else 0.0
@@ -110,6 +114,9 @@ class ShowWindow:
                 visible=visible,
             )
         self.watch = Watch(show.director, show.conductor, show.ports)
+        self.audio = WindowAudio(sounds_of(show))
+        if self.audio.reason and self.audio.sounds:
+            self.watch.say(0.0, self.audio.reason)
         fb = self.window.get_framebuffer_size()
         self.view = StageView(show, self.watch, self.window, fb)
         self.target = OffscreenTarget(*fb)
@@ -132,6 +139,7 @@ class ShowWindow:
 
     def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         self.watch.observe(frame, hits)
+        self.audio.play_until(frame.t)
 
     def pace(self, t: float) -> bool:
         """Wait for the wall clock to reach ``t`` while handling events and drawing at the
@@ -143,12 +151,12 @@ class ShowWindow:
             if self.closed:
                 return False
             now = self.now()
-            if now - self._last_draw >= 1.0 / DRAW_RATE and self.watch.frame is not None:
+            if now - self._last_draw >= self.draw_period and self.watch.frame is not None:
                 self.draw()
                 self._last_draw = now
             if now >= t:
                 return True
-            next_draw = self._last_draw + 1.0 / DRAW_RATE
+            next_draw = self._last_draw + self.draw_period
             self._sleep(max(0.0, min(t, next_draw) - now))
 
     def draw(self) -> None:

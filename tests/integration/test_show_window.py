@@ -67,7 +67,9 @@ def run_window(
 
     def factory(show: Show) -> Scripted:
         clock = ManualClock()
-        window = Scripted(show, size, clock=clock, sleep=clock.sleep, visible=False)
+        window = Scripted(
+            show, size, clock=clock, sleep=clock.sleep, visible=False, draw_rate=8.0
+        )
         windows.append(window)
         return window
 
