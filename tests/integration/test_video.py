@@ -4,15 +4,13 @@ written, frames, colours, length and the drum onsets of the soundtrack."""
 from __future__ import annotations
 
 import re
-import subprocess
-import wave
 from pathlib import Path
 
 import imageio_ffmpeg
 import numpy as np
 import pytest
-from numpy.lib.stride_tricks import sliding_window_view
 from numpy.typing import NDArray
+from video_probe import decode, onsets, probe, soundtrack_of
 
 from rhycap_live.core.commands import PlaySettings
 from rhycap_live.core.rhythm import sixteenth_seconds
@@ -23,7 +21,6 @@ from rhycap_live.show.video import VideoError, VideoWriter
 pytestmark = pytest.mark.integration
 
 PLAYS = Path(__file__).resolve().parents[2] / "plays"
-FFMPEG = imageio_ffmpeg.get_ffmpeg_exe()
 RATE = 48000
 W, H, FPS, FRAMES = 96, 64, 24, 48
 
@@ -38,49 +35,6 @@ def frame(i: int, width: int = W, height: int = H) -> NDArray[np.uint8]:
     rgb[:] = colour(i)
     rgb[: height // 4, : width // 4] = (255, 255, 255)  # a white top-left corner: which way up
     return rgb
-
-
-def decode(path: Path) -> tuple[tuple[int, int, float], list[NDArray[np.uint8]]]:
-    """``((width, height, fps), frames)`` of ``path`` as ffmpeg decodes it to RGB.
-
-    (Not ``imageio_ffmpeg.read_frames``: when ffmpeg has exited before the generator ends it
-    leaves its pipes open, a ResourceWarning that ``filterwarnings = error`` turns into a
-    failure.)
-    """
-    stream = re.search(r"Video: .*?, (\d+)x(\d+)\b.*?([\d.]+) fps", probe(path))
-    assert stream, probe(path)
-    width, height, fps = int(stream[1]), int(stream[2]), float(stream[3])
-    cmd = [FFMPEG, "-v", "error", "-i", str(path), "-f", "rawvideo", "-pix_fmt", "rgb24", "-"]
-    raw = subprocess.run(cmd, capture_output=True, check=True).stdout
-    frames = np.frombuffer(raw, dtype=np.uint8).reshape(-1, height, width, 3)
-    return (width, height, fps), list(frames)
-
-
-def probe(path: Path) -> str:
-    """What ``ffmpeg -i`` says about ``path`` (it exits 1: no output was asked for)."""
-    result = subprocess.run([FFMPEG, "-hide_banner", "-i", str(path)], capture_output=True)
-    return result.stderr.decode(errors="replace")
-
-
-def onsets(mono: NDArray[np.float64], rate: int, floor: float) -> list[float]:
-    """Onset times (s) in the audio: a 1 ms peak 3 times above the 12 ms before the previous
-    millisecond that reaches ``floor`` of the track's peak within 20 ms (one per 50 ms), at
-    the first sample rising 1.5 times above the level before (as in test_soundtrack)."""
-    hop = rate // 1000
-    frames = np.abs(mono[: mono.size // hop * hop]).reshape(-1, hop).max(axis=1)
-    n = frames.size
-    before = sliding_window_view(np.concatenate((np.zeros(13), frames)), 12)[:n].max(axis=1)
-    after = sliding_window_view(np.concatenate((frames, np.zeros(20))), 20)[:n].max(axis=1)
-    top = frames.max()
-    found = (frames > 3.0 * before) & (frames > 0.02 * top) & (after > floor * top)
-    out: list[float] = []
-    for k in np.nonzero(found)[0]:
-        if out and k / 1000.0 - out[-1] < 0.05:
-            continue
-        lo = max(0, (k - 1) * hop)
-        level = max(1.5 * before[k], 0.1 * frames[k])
-        out.append((lo + int(np.argmax(np.abs(mono[lo : (k + 1) * hop]) > level))) / rate)
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -130,13 +84,7 @@ def test_the_soundtrack_onsets_are_on_the_b_columns(
     drum_video: tuple[Path, list[float]], tmp_path: Path
 ) -> None:
     path, b_times = drum_video
-    wav_path = tmp_path / "sound.wav"
-    subprocess.run([FFMPEG, "-v", "error", "-i", str(path), "-map", "0:a:0", "-c:a", "pcm_s16le",
-                    str(wav_path)], check=True, capture_output=True)  # fmt: skip
-    with wave.open(str(wav_path), "rb") as wav:
-        rate, channels = wav.getframerate(), wav.getnchannels()
-        data = np.frombuffer(wav.readframes(wav.getnframes()), dtype="<i2")
-    samples = data.reshape(-1, channels).mean(axis=1) / 32768.0
+    rate, channels, samples = soundtrack_of(path, tmp_path / "sound.wav")
     assert rate == RATE and channels == 2
     assert samples.size == pytest.approx(FRAMES / FPS * RATE, abs=2048)  # AAC frames of 1024
     found = onsets(samples, rate, floor=0.5)
