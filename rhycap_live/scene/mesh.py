@@ -138,3 +138,108 @@ def disc(radius: float = 1.0, segments: int = 32) -> Mesh:
     k = np.arange(segments)
     tri = np.stack([np.zeros(segments, int), 1 + k, 1 + (k + 1) % segments], -1)
     return _mesh(radius * pos, np.tile([0.0, 1.0, 0.0], (segments + 1, 1)), tri.astype(np.uint32))
+
+
+def vertex_normals(positions: NDArray[np.floating], indices: NDArray[np.integer]) -> F32:
+    """``(V, 3)`` unit vertex normals: the area-weighted normals of the triangles around each
+    vertex, facing the side the triangles wind counter-clockwise (+z for a vertex no triangle
+    with area touches)."""
+    p = np.asarray(positions, np.float64)
+    tri = np.asarray(indices, np.int64)
+    face = np.cross(p[tri[:, 1]] - p[tri[:, 0]], p[tri[:, 2]] - p[tri[:, 0]])
+    acc = np.zeros_like(p)
+    for corner in range(3):
+        np.add.at(acc, tri[:, corner], face)
+    length = np.linalg.norm(acc, axis=1, keepdims=True)
+    out = np.where(length > 1e-20, acc / np.maximum(length, 1e-20), [0.0, 0.0, 1.0])
+    return out.astype(np.float32)
+
+
+def surface(
+    points: NDArray[np.floating],
+    colours: NDArray[np.floating] | None = None,
+    wrap: bool = False,
+) -> Mesh:
+    """A smooth-shaded mesh through the vertex grid ``points (R, C, 3)`` (``colours (R, C, 3)``,
+    white if None); the outside is the side ``d/dr x d/dc`` points to (rows then columns, as in
+    ``uv_sphere``). Columns join the last to the first if ``wrap``."""
+    rows, cols = points.shape[:2]
+    pos = np.asarray(points, np.float64).reshape(-1, 3)
+    idx = _grid_indices(rows, cols, wrap)
+    rgb = np.ones_like(pos) if colours is None else np.asarray(colours).reshape(-1, 3)
+    return Mesh(pos.astype(np.float32), vertex_normals(pos, idx), rgb.astype(np.float32), idx)
+
+
+def spikes(
+    bases: NDArray[np.floating],
+    tips: NDArray[np.floating],
+    radii: NDArray[np.floating] | float,
+    segments: int = 4,
+    caps: bool = True,
+) -> Mesh:
+    """``P`` cones (fur tufts, teeth, horns) from the circles of ``radii (P,)`` metres around
+    ``bases (P, 3)`` to the points ``tips (P, 3)`` (white), ``segments + 1`` vertices a cone,
+    or ``segments + 2`` with ``caps``: a fan from a centre vertex that closes the base."""
+    base = np.asarray(bases, np.float64).reshape(-1, 3)
+    tip = np.asarray(tips, np.float64).reshape(-1, 3)
+    p = base.shape[0]
+    r = np.broadcast_to(np.asarray(radii, np.float64), (p,))
+    axis = tip - base
+    height = np.maximum(np.linalg.norm(axis, axis=1), 1e-9)
+    w = axis / height[:, None]
+    helper = np.where(np.abs(w[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
+    e1 = np.cross(helper, w)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
+    e2 = np.cross(w, e1)
+    phi = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
+    radial = np.cos(phi)[None, :, None] * e1[:, None] + np.sin(phi)[None, :, None] * e2[:, None]
+    ring = base[:, None] + r[:, None, None] * radial
+    side_n = radial + (r / height)[:, None, None] * w[:, None]
+    side_n /= np.linalg.norm(side_n, axis=2, keepdims=True)
+    parts_p = [ring, tip[:, None]]
+    parts_n = [side_n, w[:, None]]
+    k = np.arange(segments)
+    one = np.stack([k, (k + 1) % segments, np.full(segments, segments)], -1)
+    if caps:
+        parts_p.append(base[:, None])
+        parts_n.append(-w[:, None])
+        centre = np.full(segments, segments + 1)
+        one = np.concatenate([one, np.stack([centre, (k + 1) % segments, k], -1)])
+    per = segments + (2 if caps else 1)
+    pos = np.concatenate(parts_p, axis=1).reshape(-1, 3)
+    nrm = np.concatenate(parts_n, axis=1).reshape(-1, 3)
+    idx = one[None] + per * np.arange(p)[:, None, None]
+    return _mesh(pos, nrm, idx.reshape(-1, 3).astype(np.uint32))
+
+
+def flipped(mesh: Mesh) -> Mesh:
+    """``mesh`` seen from the other side: winding and normals reversed (for linings)."""
+    return Mesh(
+        mesh.positions, -mesh.normals, mesh.colours, np.ascontiguousarray(mesh.indices[:, ::-1])
+    )
+
+
+def swept_tube(
+    centres: NDArray[np.floating], radii: NDArray[np.floating], segments: int = 10
+) -> Mesh:
+    """A tube through the polyline ``centres (K, 3)`` with ring radii ``radii (K,)`` metres
+    (white), smooth-shaded; an end whose radius is 0 closes in a point, any other end is
+    open. For horns, tails, curved fur and ropes."""
+    c = np.asarray(centres, np.float64)
+    r = np.asarray(radii, np.float64)
+    tangent = np.gradient(c, axis=0)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    # rotation-minimising ring frames (double reflection would be exact; projection is
+    # enough for the gentle curves this is used for)
+    helper = np.array([0.0, 1.0, 0.0]) if abs(tangent[0, 1]) < 0.9 else np.array([1.0, 0.0, 0.0])
+    e1 = np.empty_like(c)
+    prev = np.cross(helper, tangent[0])
+    for k in range(len(c)):
+        v = prev - tangent[k] * (prev @ tangent[k])
+        e1[k] = v / np.linalg.norm(v)
+        prev = e1[k]
+    e2 = np.cross(tangent, e1)
+    phi = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)[None, :, None]
+    # rows along the tube, columns clockwise seen from the start: d/dr x d/dc points out
+    radial = np.cos(phi) * e1[:, None] - np.sin(phi) * e2[:, None]
+    return surface(c[:, None] + r[:, None, None] * radial, wrap=True)
