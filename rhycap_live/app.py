@@ -32,7 +32,7 @@ from .core.navigation import Navigator
 from .core.planner import Planner
 from .core.script import Play
 from .core.stage import Stage
-from .formats import bvh, trace
+from .formats import bvh, gltf, trace
 from .formats.errors import UserInputError
 from .formats.play import load_play
 from .formats.smf import Recording
@@ -63,6 +63,7 @@ class RunSummary:
     refusals: list[str] = field(default_factory=list)
     trace: Path | None = None
     bvh: list[Path] = field(default_factory=list)
+    glb: Path | None = None
 
 
 def frame_count(seconds: float, fps: float) -> int:
@@ -298,6 +299,8 @@ def run_frames(
     summary = RunSummary()
     roots: list[NDArray[np.float64]] = []
     locals_: list[NDArray[np.float64]] = []
+    as_glb = options.export is not None and options.export.suffix.lower() == ".glb"
+    recorder = gltf.GltfRecorder(director.dancers) if as_glb else None
     header = {**header, "tail_distance": director.tail_distance}
     if stage is not None:
         header["stage"] = trace.stage_header(stage, director.body.radius)
@@ -338,11 +341,17 @@ def run_frames(
                 for action in frame.actions:
                     writer.write(trace.action_line(action))
                 writer.write(trace.frame_line(frame.t, frame.poses.positions, frame.facing))
-            if options.export is not None:
+            if recorder is not None:
+                recorder.add(frame.t, frame.poses)
+            elif options.export is not None:
                 roots.append(frame.poses.root)
                 locals_.append(frame.poses.local)
     summary.trace = options.trace
-    if options.export is not None and roots:
+    if options.export is not None and recorder is not None and len(recorder):
+        options.export.parent.mkdir(parents=True, exist_ok=True)
+        gltf.write_glb(options.export, director.body, director.dancers, recorder.animation())
+        summary.glb = options.export
+    elif options.export is not None and roots:
         root, local = np.stack(roots), np.stack(locals_)
         paths = bvh.bvh_paths(options.export, [(d.lion, d.role) for d in director.dancers])
         for d, path in zip(director.dancers, paths, strict=True):

@@ -369,6 +369,8 @@ def _report(summary, args: argparse.Namespace | None = None) -> None:  # type: i
         print(f"trace: {summary.trace}")
     for path in summary.bvh:
         print(f"bvh: {path}")
+    if summary.glb is not None:
+        print(f"glb: {summary.glb}")
     for refusal in summary.refusals:
         print(f"planner: {refusal}")
     if args is not None and getattr(args, "frames", None) is not None:
