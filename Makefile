@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+demo: apt $(STAMP)
 	$(BIN)/rhycap-live demo
 
 # Debian packages the tests need, where root: a JACK server (real virtual MIDI ports), Mesa's

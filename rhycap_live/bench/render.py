@@ -30,7 +30,8 @@ from ..core.commands import PlaySettings, script_commands
 from ..core.conductor import Conductor
 from ..core.mapping import Mapping
 from ..formats.play import load_play
-from .planner import PROCESSION, plays_dir, troupe_stage
+from .engine import plays_dir
+from .planner import PROCESSION, troupe_stage
 
 LIONS = (1, 8)
 SIZE = (1280, 720)

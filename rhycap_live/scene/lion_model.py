@@ -5,8 +5,9 @@ The show draws every lion of a palette with one instanced draw: ``lion_mesh`` is
 per palette, ``lion_bones`` gives all lions' bone matrices each frame, batched.
 
 Bones (``B = BONES``): ``0 .. J-1`` the head dancer's joints, ``J .. 2J-1`` the tail
-dancer's, then the lion head, its jaw and its eyelids, then the costume's influences (each
-already multiplied by its inverse bind matrix). Shapes: ``L`` lions; matrices
+dancer's, then the lion head, its jaw and its eyelids (``LION_HEAD``, ``JAW``, ``EYELIDS``),
+then the costume's influences from ``COSTUME`` on (each already multiplied by its inverse
+bind matrix). Shapes: ``L`` lions; matrices
 ``(L, B, 4, 4)``; mesh bones and weights ``(V, 4)``.
 """
 
@@ -17,14 +18,18 @@ from numpy.typing import NDArray
 
 from ..core.body import Body, J
 from ..core.pose_solver import PoseBatch
+from .costume import COSTUME_JOINTS, costume_joint_matrices, costume_model
 from .dancer import SEGMENTS, joint_matrices, segment_colour, segment_mesh
+from .lion_head import expression, head_matrices, hinge_matrix, lion_head_model
 from .mesh import Mesh, merge
-from .palette import LionPalette
+from .palette import PALETTES, LionPalette
 
 Array = NDArray[np.float64]
 
 HEAD_DANCER, TAIL_DANCER = 0, J
-FIXED_BONES = 2 * J
+LION_HEAD, JAW, EYELIDS = 2 * J, 2 * J + 1, 2 * J + 2
+COSTUME = 2 * J + 3
+BONES = COSTUME + len(COSTUME_JOINTS)
 
 
 def dancer_mesh(body: Body, palette: LionPalette, first_bone: int) -> tuple[Mesh, Array]:
@@ -51,9 +56,19 @@ def rigid(bones: Array) -> tuple[Array, Array]:
 
 def lion_mesh(body: Body, palette: LionPalette) -> tuple[Mesh, Array, Array]:
     """The whole lion in ``palette``: mesh, bone indices ``(V, 4)`` and weights ``(V, 4)``."""
-    parts = [dancer_mesh(body, palette, HEAD_DANCER), dancer_mesh(body, palette, TAIL_DANCER)]
-    mesh = merge([m for m, _ in parts])
+    head = lion_head_model(palette)
+    parts = [
+        dancer_mesh(body, palette, HEAD_DANCER),
+        dancer_mesh(body, palette, TAIL_DANCER),
+        (head.shell, np.full(head.shell.vertices, float(LION_HEAD))),
+        (head.jaw.mesh, np.full(head.jaw.mesh.vertices, float(JAW))),
+        (head.eyelids.mesh, np.full(head.eyelids.mesh.vertices, float(EYELIDS))),
+    ]
     bones, weights = rigid(np.concatenate([b for _, b in parts]))
+    costume = costume_model(palette)
+    mesh = merge([*(m for m, _ in parts), costume.mesh])
+    bones = np.concatenate([bones, COSTUME + costume.influences.astype(np.float64)])
+    weights = np.concatenate([weights, costume.weights.astype(np.float64)])
     return mesh, bones, weights
 
 
@@ -62,4 +77,19 @@ def lion_bones(poses: PoseBatch, t: float) -> Array:
     and ``2k + 1`` are lion ``k``)."""
     joints = joint_matrices(poses.positions, poses.world)  # (N, J, 4, 4)
     lions = joints.shape[0] // 2
-    return joints.reshape(lions, 2 * J, 4, 4)
+    heads = 2 * np.arange(lions)
+    out = np.empty((lions, BONES, 4, 4))
+    out[:, : 2 * J] = joints.reshape(lions, 2 * J, 4, 4)
+    head = head_matrices(poses, heads)
+    blink, mouth = expression(t, poses, heads)
+    model = _HEAD
+    out[:, LION_HEAD] = head
+    out[:, JAW] = head @ hinge_matrix(model.jaw, mouth)
+    out[:, EYELIDS] = head @ hinge_matrix(model.eyelids, blink)
+    out[:, COSTUME:] = costume_joint_matrices(poses, heads) @ _COSTUME_INVERSE_BIND
+    return out
+
+
+# The hinges and the inverse binds are the same for every palette: built once.
+_HEAD = lion_head_model(PALETTES[0])
+_COSTUME_INVERSE_BIND = costume_model(PALETTES[0]).inverse_bind

@@ -67,9 +67,7 @@ def run_window(
 
     def factory(show: Show) -> Scripted:
         clock = ManualClock()
-        window = Scripted(
-            show, size, clock=clock, sleep=clock.sleep, visible=False, draw_rate=8.0
-        )
+        window = Scripted(show, size, clock=clock, sleep=clock.sleep, visible=False, draw_rate=8.0)
         windows.append(window)
         return window
 
@@ -177,3 +175,60 @@ def test_a_resize_redraws_at_the_new_size(tmp_path: Path) -> None:
     run_window(tmp_path, 1.0, [(0.5, resize)])
     assert shots[0].shape == (200, 320, 3)
     assert shots[0].std() > 20
+
+
+def test_each_lion_head_is_drawn_where_its_head_dancer_holds_it_in_its_colours() -> None:
+    """Three lions of the troupe stage in three palettes: at the pixel where each lion
+    head's centre projects, the picture has that lion's main colour (lit, so compared by
+    its dominant channels), and the floor beside the troupe has none of them."""
+    import pyglet.window
+
+    from rhycap_live.app import build_director
+    from rhycap_live.core.commands import PlaySettings, script_commands
+    from rhycap_live.core.conductor import Conductor
+    from rhycap_live.core.mapping import Mapping
+    from rhycap_live.scene.palette import palette_for
+    from rhycap_live.show.gl_objects import OffscreenTarget
+    from rhycap_live.show.stage_view import StageView
+    from rhycap_live.show.watch import Watch
+
+    stage = load_stage(REPO / "plays" / "stages" / "troupe.toml")
+    director = build_director(stage)
+    play = load_play(SNEAKING)
+    director.schedule(script_commands([play], range(director.lions), PlaySettings())[0])
+    window = pyglet.window.Window(16, 16, visible=False)
+    conductor = Conductor(Mapping("test"), director.lions, play.tempo_bpm, "play")
+    watch = Watch(director, conductor)
+    size = (640, 400)
+    view = StageView(Show(director, stage, conductor, [play]), watch, window, size)
+    target = OffscreenTarget(*size)
+    try:
+        for k in range(61):
+            frame = director.advance(k / 60)
+            watch.observe(frame, [])
+        view.camera.mode = "top"
+        centre = frame.poses.held_at[0::2].mean(axis=0)
+        view.camera.target = np.array([centre[0], 0.0, centre[2]])
+        spread = np.ptp(frame.poses.held_at[0::2][:, [0, 2]], axis=0).max()
+        view.camera.distance = 1.2 * spread + 3.0
+        target.bind()
+        view.draw(hud=False)
+        image = target.read().astype(int)
+        assert director.lions >= 3
+        seen = []
+        for lion in range(3):
+            x, y = view.camera.pixel(frame.poses.held_at[2 * lion], *size)
+            row, col = size[1] - 1 - round(y), round(x)
+            patch = np.median(image[row - 6 : row + 7, col - 6 : col + 7].reshape(-1, 3), axis=0)
+            seen.append(patch)
+        gold, red, black = seen
+        assert palette_for(0).name.startswith("gold") and palette_for(1).name.startswith("red")
+        assert gold[0] > 150 and gold[1] > gold[2] + 60, gold  # gold: red and green, no blue
+        assert red[0] > red[1] + 60 and red[0] > red[2] + 60, red  # red: red alone
+        assert black.sum() < gold.sum() - 150, (black, gold)  # black: dark
+        floor = np.median(image[5:20, 5:20].reshape(-1, 3), axis=0)
+        assert not np.allclose(floor, gold, atol=30)
+    finally:
+        view.delete()
+        target.delete()
+        window.close()
