@@ -13,6 +13,8 @@ bind matrix). Shapes: ``L`` lions; matrices
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -20,7 +22,7 @@ from ..core.body import Body, J
 from ..core.pose_solver import PoseBatch
 from .costume import COSTUME_JOINTS, costume_joint_matrices, costume_model
 from .dancer import SEGMENTS, joint_matrices, segment_colour, segment_mesh
-from .lion_head import expression, head_matrices, hinge_matrix, lion_head_model
+from .lion_head import LionHeadModel, expression, head_matrices, hinge_matrix, lion_head_model
 from .mesh import Mesh, merge
 from .palette import PALETTES, LionPalette
 
@@ -82,14 +84,15 @@ def lion_bones(poses: PoseBatch, t: float) -> Array:
     out[:, : 2 * J] = joints.reshape(lions, 2 * J, 4, 4)
     head = head_matrices(poses, heads)
     blink, mouth = expression(t, poses, heads)
-    model = _HEAD
+    model, inverse_bind = _shared_parts()
     out[:, LION_HEAD] = head
     out[:, JAW] = head @ hinge_matrix(model.jaw, mouth)
     out[:, EYELIDS] = head @ hinge_matrix(model.eyelids, blink)
-    out[:, COSTUME:] = costume_joint_matrices(poses, heads) @ _COSTUME_INVERSE_BIND
+    out[:, COSTUME:] = costume_joint_matrices(poses, heads) @ inverse_bind
     return out
 
 
-# The hinges and the inverse binds are the same for every palette: built once.
-_HEAD = lion_head_model(PALETTES[0])
-_COSTUME_INVERSE_BIND = costume_model(PALETTES[0]).inverse_bind
+@functools.cache
+def _shared_parts() -> tuple[LionHeadModel, Array]:
+    """The head's hinges and the costume's inverse binds: the same for every palette."""
+    return lion_head_model(PALETTES[0]), costume_model(PALETTES[0]).inverse_bind
