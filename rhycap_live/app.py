@@ -104,13 +104,19 @@ def build_director(stage: Stage | None) -> Director:
     return Director(starts, body, navigator=navigator, finales=[s.finale for s in stage.lions])
 
 
-def goal_commands(stage: Stage, plays: list[Play], settings: PlaySettings) -> list[GoalCommand]:
-    """The stage's goal keys as timed commands."""
+def goal_commands(stage: Stage, beat_time: Callable[[float], float]) -> list[GoalCommand]:
+    """The stage's goal keys as timed commands; ``beat_time(b)`` is when ``b`` quarter
+    notes of the run have passed, seconds (a play listing's tempos, a file's tempo map)."""
     return [
-        GoalCommand(beats_to_seconds(plays, settings, key.beat), lion, key.at)
+        GoalCommand(beat_time(key.beat), lion, key.at)
         for lion, spec in enumerate(stage.lions)
         for key in spec.goal_keys
     ]
+
+
+def grid_beat_time(conductor: Conductor) -> Callable[[float], float]:
+    """``beat_time`` on a conductor's free grid (its tempo as set so far)."""
+    return lambda beat: conductor.free.line_time(round(4 * beat))
 
 
 #: Something that, before the frame at ``t``, hands over hits to trace and commands to run.
@@ -180,7 +186,9 @@ def run_plays(
     commands, total = script_commands(plays, range(director.lions), options.settings)
     director.schedule(commands)
     if stage is not None:
-        director.schedule(goal_commands(stage, plays, options.settings))
+        director.schedule(
+            goal_commands(stage, lambda b: beats_to_seconds(plays, options.settings, b))
+        )
     seconds = total if options.seconds is None else options.seconds
     header: dict[str, Any] = {"plays": [_play_header(p) for p in plays]}
     if view is None:
@@ -218,6 +226,7 @@ def replay(
     if options.settings.tempo_bpm is None:
         for t, bpm in recording.tempos[1:]:
             conductor.set_tempo(t, bpm, "file")
+    director.schedule(goal_commands(stage, grid_beat_time(conductor)))  # the file's beats
     events = recording.events
     cursor = 0
 

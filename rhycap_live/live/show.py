@@ -24,6 +24,8 @@ from ..app import (
     Show,
     ViewFactory,
     build_director,
+    goal_commands,
+    grid_beat_time,
     load_phrases,
     resolve_stage,
 )
@@ -93,6 +95,8 @@ def run_live(
     bpm, source = _tempo(play, options.settings)
     conductor = Conductor(mapping, director.lions, bpm, source, load_phrases(mapping))
     conductor.busy = director.busy_until
+    # the stage's goal keys on the beats of the starting tempo (a clock may drift from them)
+    director.schedule(goal_commands(stage, grid_beat_time(conductor)))
     cursor = PlayCursor(play, director.lions, options.settings) if play is not None else None
     recorder = Recorder(live.record, bpm) if live.record is not None else None
     drums = DrumsOut(api, live.drums_out) if live.drums_out is not None else None

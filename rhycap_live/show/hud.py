@@ -177,7 +177,7 @@ class Hud:
             font_size=12,
             color=WHITE,
             multiline=True,
-            width=820,
+            width=1100,
             anchor_x="center",
             anchor_y="center",
             batch=self.help_batch,
@@ -209,6 +209,11 @@ class Hud:
             self.slider_labels[k].position = (width - 200, 36 + k * 44, 0)
         self.help_bg.width, self.help_bg.height = width, height
         self.help_text.position = (width / 2, height / 2, 0)
+        # the help's longest line is 88 characters of a monospaced font (a character about
+        # 0.83 of the font size wide): fit it, and centre the block
+        size = max(6.0, min(12.0, (width - 40) / (90 * 0.83)))
+        self.help_text.font_size = size
+        self.help_text.width = round(90 * 0.83 * size)
 
     def set_sliders(self, exaggeration: float, timing: float) -> None:
         """Show the lion's current run-time exaggeration and timing (0..1)."""
@@ -287,8 +292,11 @@ class Hud:
         return corners.reshape(-1, 3), np.repeat(c, 6, axis=0)
 
     def draw(self) -> None:
-        """Draw the HUD as last updated (and the help overlay if it is on)."""
+        """Draw the HUD's texts and panels as last updated (not the lane's rectangles)."""
         if self.visible:
             self.batch.draw()
+
+    def draw_help(self) -> None:
+        """Draw the help overlay, if it is on (over everything else)."""
         if self.help:
             self.help_batch.draw()

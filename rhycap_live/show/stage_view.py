@@ -100,13 +100,13 @@ class StageView:
         if hud:
             window = self.window
             saved = window.projection  # type: ignore[attr-defined]
-            window.projection = Mat4.orthogonal_projection(  # type: ignore[attr-defined]
-                0, width, 0, height, -255, 255
-            )
+            ortho = Mat4.orthogonal_projection(0, width, 0, height, -255, 255)
+            window.projection = ortho  # type: ignore[attr-defined]
             self.hud.draw()
-            window.projection = saved  # type: ignore[attr-defined]
             if self.hud.visible:
                 self.renderer.overlay(*self.hud.quad_triangles(), width, height)
+            self.hud.draw_help()
+            window.projection = saved  # type: ignore[attr-defined]
         t2 = time.perf_counter()
         self.timing = {"cpu_ms": 1e3 * (t1 - t0), "gl_ms": 1e3 * (t2 - t1)}
 

@@ -76,3 +76,21 @@ def test_missing_file_and_bad_mapping(session: Path, tmp_path: Path) -> None:
     bad_map.write_text("[notes]\n36 = 'jump'\n")
     result = run_cli("replay", session, "--mapping", bad_map, "--headless")
     assert result.returncode == 2 and "[notes].36" in result.stderr
+
+
+def test_the_stage_goal_keys_fall_on_the_files_beats(session: Path, tmp_path: Path) -> None:
+    """The courtyard's butterfly flies on at beats 16 and 32: at 110 BPM, 8.73 s and 17.45 s
+    of the file (the session is 16 beats long; --seconds lets the run reach beat 32)."""
+    trace = tmp_path / "court.jsonl"
+    stage = Path(__file__).resolve().parents[2] / "plays" / "stages" / "courtyard.toml"
+    result = run_cli("replay", session, "--headless", "--stage", stage, "--seconds", "18",
+                     "--trace", trace)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    plans = [line for line in read_lines(trace) if line["type"] == "plan"]
+    times = [p["t"] for p in plans]
+    beat = 60.0 / 110.0
+    assert times[0] == 0.0
+    assert any(abs(t - 16 * beat) < 1e-4 for t in times), times
+    assert any(abs(t - 32 * beat) < 1e-4 for t in times), times
+    keyed = [p for p in plans if abs(p["t"] - 16 * beat) < 1e-4]
+    assert keyed[0]["goal"] == [3.5, 4.2]
