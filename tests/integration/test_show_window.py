@@ -232,3 +232,18 @@ def test_each_lion_head_is_drawn_where_its_head_dancer_holds_it_in_its_colours()
         view.delete()
         target.delete()
         window.close()
+
+
+def test_without_a_sound_device_the_window_goes_on_silently() -> None:
+    from rhycap_live.core.commands import PlaySettings
+    from rhycap_live.show.audio import WindowAudio
+    from rhycap_live.show.soundtrack import play_sounds
+
+    play = load_play(SNEAKING)
+    audio = WindowAudio(play_sounds([play], PlaySettings()))
+    if audio.enabled:
+        pytest.skip("this machine has a sound device: the silent path is not taken")
+    assert "no sound" in audio.reason
+    audio.play_until(5.0)
+    assert 0 < audio.cursor < len(audio.sounds)
+    assert all(s.t <= 5.0 for s in audio.sounds[: audio.cursor])
