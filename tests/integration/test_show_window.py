@@ -247,3 +247,56 @@ def test_without_a_sound_device_the_window_goes_on_silently() -> None:
     audio.play_until(5.0)
     assert 0 < audio.cursor < len(audio.sounds)
     assert all(s.t <= 5.0 for s in audio.sounds[: audio.cursor])
+
+
+def test_a_live_show_in_the_window_shows_its_port_and_takes_the_kit(
+    jack: dict[str, str], tmp_path: Path
+) -> None:
+    """``live`` with the window over a real virtual port (JACK dummy server): the HUD lists
+    the port as connected, kicks from a sender become steps, and the window paces the run."""
+    import threading
+    import time
+
+    import rtmidi
+
+    from rhycap_live.formats.mapping import default_mapping
+    from rhycap_live.live.show import LiveOptions, run_live
+    from rhycap_live.show.window import ShowWindow
+
+    seen: dict[str, object] = {}
+
+    class Watching(ShowWindow):
+        def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
+            super().observe(frame, hits)
+            if frame.t > 2.5 and "ports" not in seen:
+                seen["ports"] = self.watch.status().ports
+
+    def factory(show: Show) -> ShowWindow:
+        return Watching(show, (320, 200), visible=False, draw_rate=10.0)
+
+    def kicks() -> None:
+        out = rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "rhycap-window-sender")
+        deadline = time.monotonic() + 15
+        while not any("rhy-window-kit" in p for p in out.get_ports()):
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.05)
+        out.open_port(next(i for i, p in enumerate(out.get_ports()) if "rhy-window-kit" in p))
+        time.sleep(0.5)
+        for _ in range(4):
+            out.send_message([0x99, 36, 100])
+            time.sleep(0.4)
+        out.close_port()
+
+    sender = threading.Thread(target=kicks)
+    sender.start()
+    trace = tmp_path / "live.jsonl"
+    options = RunOptions(seconds=3.5, trace=trace)
+    live = LiveOptions(virtual=("rhy-window-kit",), midi_api="jack")
+    summary = run_live(default_mapping(), None, options, live, factory)
+    sender.join()
+    assert summary.hits == 4
+    assert 3.4 <= summary.seconds <= 3.5
+    steps = [json.loads(line) for line in trace.read_text().splitlines() if '"action"' in line]
+    assert steps and all(s["source"] == "midi" for s in steps)
+    assert seen["ports"] == (("rhy-window-kit", "connected"),)
