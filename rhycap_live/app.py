@@ -49,6 +49,9 @@ class RunOptions:
     export: Path | None = None
     stage: Stage | None = None
     goal: tuple[float, float] | None = None
+    #: In a window without ``--seconds``: go on after the end until the window is closed
+    #: (the lion idles and the keys still drive it).
+    until_closed: bool = False
 
 
 @dataclass
@@ -190,9 +193,10 @@ def run_plays(
             goal_commands(stage, lambda b: beats_to_seconds(plays, options.settings, b))
         )
     seconds = total if options.seconds is None else options.seconds
+    run_for = None if options.until_closed and options.seconds is None else seconds
     header: dict[str, Any] = {"plays": [_play_header(p) for p in plays]}
     if view is None:
-        return run_frames(director, stage, seconds, options, header, None)
+        return run_frames(director, stage, run_for, options, header, None)
     bpm = options.settings.tempo_bpm or (plays[0].tempo_bpm if plays else 100.0)
     conductor = Conductor(Mapping("keyboard"), director.lions, bpm, "play")
     conductor.busy = director.busy_until
@@ -210,7 +214,7 @@ def run_plays(
         options.fps,
         settings=options.settings,
     )
-    return run_frames(director, stage, seconds, options, header, feed, view=view(show))
+    return run_frames(director, stage, run_for, options, header, feed, view=view(show))
 
 
 def replay(
@@ -243,6 +247,7 @@ def replay(
     # a bar after the last event, so the last actions finish
     tail = 16 * 60.0 / (4.0 * conductor.bpm(recording.length))
     seconds = options.seconds if options.seconds is not None else recording.length + tail
+    run_for = None if options.until_closed and options.seconds is None else seconds
     header: dict[str, Any] = {
         "recording": {"source": recording.source, "length": round(recording.length, 6)},
         "mapping": {"name": mapping.name, "source": mapping.source},
@@ -261,7 +266,7 @@ def replay(
                 settings=options.settings,
             )
         )
-    return run_frames(director, stage, seconds, options, header, feed, view=shown)
+    return run_frames(director, stage, run_for, options, header, feed, view=shown)
 
 
 def load_phrases(mapping: Mapping) -> dict[str, Play | str]:

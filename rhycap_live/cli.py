@@ -346,6 +346,14 @@ def _view(args: argparse.Namespace, live: bool = False):  # type: ignore[no-unty
     return window_view
 
 
+def _windowed(options, args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """In the window without ``--seconds`` a run goes on until the window is closed."""
+    from dataclasses import replace
+
+    in_window = not args.headless and args.frames is None and args.video is None
+    return replace(options, until_closed=in_window)
+
+
 def _check_gl() -> None:
     """Fail with one line when headless OpenGL cannot start (no EGL, no Mesa)."""
     try:
@@ -384,8 +392,8 @@ def cmd_play(args: argparse.Namespace) -> int:
 
     _check_outputs(args)
     plays = load_plays(args.files)
-    options = _options(args)
-    _report(run_plays(plays, options, _view(args)), args)
+    view = _view(args)
+    _report(run_plays(plays, _windowed(_options(args), args), view), args)
     return 0
 
 
@@ -397,8 +405,8 @@ def cmd_replay(args: argparse.Namespace) -> int:
     _check_outputs(args)
     recording = load_midi(args.file)
     mapping = default_mapping() if args.mapping is None else load_mapping(args.mapping)
-    options = _options(args)
-    summary = replay(recording, mapping, options, _view(args))
+    view = _view(args)
+    summary = replay(recording, mapping, _windowed(_options(args), args), view)
     print(f"replayed {args.file}: {summary.hits} hits")
     _report(summary, args)
     return 0
@@ -486,6 +494,8 @@ def cmd_recover(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     """Replay the bundled drum session on the bundled stage: in the window where there is a
     display, else rendered to a short video (with its drum sound) whose path is printed."""
+    from dataclasses import replace
+
     from .app import RunOptions, replay
     from .formats.mapping import default_mapping
     from .formats.smf import load_midi
@@ -515,7 +525,9 @@ def cmd_demo(args: argparse.Namespace) -> int:
     )  # fmt: skip
     where = "in the window" if windowed else f"to {view_args.video} (no display here)"
     print(f"demo: replaying {session.name} on the stage {stage_path.name} {where}")
-    summary = replay(load_midi(session), default_mapping(), options, _view(view_args))
+    view = _view(view_args)
+    options = replace(options, until_closed=windowed)
+    summary = replay(load_midi(session), default_mapping(), options, view)
     print(f"replayed {summary.hits} hits")
     _report(summary, view_args)
     return 0

@@ -49,7 +49,10 @@ def send(w: object, event: str, *args: object) -> None:
 
 
 def run_window(
-    tmp_path: Path, seconds: float, script: Sequence[Step] = (), size: tuple[int, int] = (480, 270)
+    tmp_path: Path,
+    seconds: float | None,
+    script: Sequence[Step] = (),
+    size: tuple[int, int] = (480, 270),
 ) -> tuple[Path, list[object]]:
     """Run the sneaking lion on the courtyard in a hidden window; ``script`` gives
     ``(t, action(window))`` steps done once the frame at ``t`` has been seen. Returns the
@@ -72,7 +75,9 @@ def run_window(
         return window
 
     trace = tmp_path / "window.jsonl"
-    options = RunOptions(seconds=seconds, trace=trace, stage=load_stage(COURTYARD))
+    options = RunOptions(
+        seconds=seconds, trace=trace, stage=load_stage(COURTYARD), until_closed=seconds is None
+    )
     run_plays([load_play(SNEAKING)], options, factory)
     return trace, windows
 
@@ -300,3 +305,15 @@ def test_a_live_show_in_the_window_shows_its_port_and_takes_the_kit(
     steps = [json.loads(line) for line in trace.read_text().splitlines() if '"action"' in line]
     assert steps and all(s["source"] == "midi" for s in steps)
     assert seen["ports"] == (("rhy-window-kit", "connected"),)
+
+
+def test_without_seconds_the_window_runs_past_the_play_until_closed(tmp_path: Path) -> None:
+    from pyglet.window import key
+
+    play_seconds = 64 * 60.0 / 92.0 / 4.0  # the sneaking lion: 64 sixteenths at 92 BPM
+    when = play_seconds + 1.0
+    trace, _ = run_window(
+        tmp_path, None, [(when, lambda w: send(w, "on_key_press", key.ESCAPE, 0))]
+    )
+    frames = [json.loads(line) for line in trace.read_text().splitlines() if '"frame"' in line]
+    assert frames[-1]["t"] == pytest.approx(when, abs=0.02)
