@@ -13,6 +13,8 @@ Scene graph (``k`` a lion, ``role`` ``head`` or ``tail``, ``joint`` a name of
       lion<k>_<role>.pelvis      translation and rotation animated
         lion<k>_<role>.chest     translation = the rest offset; rotation animated
           ...                    the 15 joints nested as core.body.PARENTS
+      lion<k>_<derived>          a DERIVED_JOINTS frame (tail.skull); translation and
+                                 rotation animated
       lion<k>_lion_head          the head's shell; translation and rotation animated
         lion<k>_lion_head.jaw      translation = the hinge's pivot; rotation animated
         lion<k>_lion_head.eyelids  likewise
@@ -23,8 +25,10 @@ Every joint node's translation is its rest offset from its parent (the pelvis's 
 world position), its rotation the local rotation of the pose, so a node's world transform is
 the joint's world position and rotation (:func:`rhycap_live.core.fk.forward`). The lion-head
 node's world transform is :func:`rhycap_live.scene.lion_head.head_matrices` (the head
-dancer's ``held_at`` and ``held_rot``); the jaw and eyelid nodes turn about their hinge by
-``amount * max_angle`` with the amounts of :func:`rhycap_live.scene.lion_head.expression`,
+dancer's ``held_at`` and ``held_rot``), a derived node's is
+:func:`rhycap_live.scene.costume.derived_matrices`; the jaw and eyelid nodes turn about
+their hinge by ``amount * max_angle`` with the amounts of
+:func:`rhycap_live.scene.lion_head.expression`,
 so that a node's transform applied to its mesh equals ``hinge_matrix`` applied to the
 part's own mesh. Skinned-mesh nodes are scene roots without transforms (as glTF asks); the
 static TRS of every animated node is its first frame's.
@@ -72,7 +76,7 @@ from ..core.body import JOINTS, PARENTS, Body
 from ..core.director import Dancer, Director, default_starts
 from ..core.pose_solver import PoseBatch
 from ..core.rotations import axis_angle
-from ..scene.costume import SkinnedMesh, costume_model
+from ..scene.costume import DERIVED_JOINTS, SkinnedMesh, costume_model, derived_matrices
 from ..scene.dancer import SEGMENTS, segment_colour, segment_mesh
 from ..scene.lion_head import (
     HingedPart,
@@ -120,6 +124,9 @@ class GltfAnimation:
             (:func:`rhycap_live.scene.lion_head.head_matrices`), rigid.
         blink: ``(F, L)`` how closed the eyelids are, 0..1.
         mouth: ``(F, L)`` how open the jaw is, 0..1.
+        derived: ``(F, L, D, 4, 4)`` world transforms of the lions' costume influences
+            that are no dancer's joint (:func:`rhycap_live.scene.costume.derived_matrices`,
+            ``D = len(DERIVED_JOINTS)``), rigid.
     """
 
     times: Array
@@ -128,6 +135,7 @@ class GltfAnimation:
     head: Array
     blink: Array
     mouth: Array
+    derived: Array
 
     @property
     def frames(self) -> int:
@@ -188,6 +196,7 @@ class GltfRecorder:
         self._head: list[Array] = []
         self._blink: list[Array] = []
         self._mouth: list[Array] = []
+        self._derived: list[Array] = []
 
     def __len__(self) -> int:
         return len(self._times)
@@ -208,6 +217,7 @@ class GltfRecorder:
         self._head.append(head_matrices(poses, self.heads))
         self._blink.append(np.asarray(blink, dtype=np.float64))
         self._mouth.append(np.asarray(mouth, dtype=np.float64))
+        self._derived.append(derived_matrices(poses, self.heads))
 
     def animation(self) -> GltfAnimation:
         """The recorded frames.
@@ -224,6 +234,7 @@ class GltfRecorder:
             head=np.stack(self._head),
             blink=np.stack(self._blink),
             mouth=np.stack(self._mouth),
+            derived=np.stack(self._derived),
         )
 
 
@@ -417,6 +428,7 @@ def _check(dancers: Sequence[Dancer], anim: GltfAnimation) -> None:
         "head": (f, lions, 4, 4),
         "blink": (f, lions),
         "mouth": (f, lions),
+        "derived": (f, lions, len(DERIVED_JOINTS), 4, 4),
     }
     for name, shape in expected.items():
         a = getattr(anim, name)
@@ -424,9 +436,10 @@ def _check(dancers: Sequence[Dancer], anim: GltfAnimation) -> None:
             raise ValueError(f"animation.{name} must have shape {shape}, got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"animation.{name} must be finite")
-    rot = anim.head[..., :3, :3]
-    if not np.allclose(rot @ np.swapaxes(rot, -1, -2), np.eye(3), atol=1e-5):
-        raise ValueError("animation.head must be rigid (rotation and translation)")
+    for name in ("head", "derived"):
+        rot = getattr(anim, name)[..., :3, :3]
+        if not np.allclose(rot @ np.swapaxes(rot, -1, -2), np.eye(3), atol=1e-5):
+            raise ValueError(f"animation.{name} must be rigid (rotation and translation)")
     if f > 1 and not np.all(np.diff(anim.times.astype(np.float32)) > 0):
         raise ValueError("frame times must increase strictly (at float32 precision)")
     if len(dancers) != n or len(head_rows(dancers)) != lions:
@@ -595,6 +608,21 @@ def _add_lion(
         }
         roots.append(doc.node(holder))
 
+    # the costume's influences that are no dancer's joint
+    for d, derived in enumerate(DERIVED_JOINTS):
+        at, rot = _decompose(animation.derived[:, lion, d])
+        rot = continuous(rot)
+        node = doc.node(
+            {
+                "name": f"lion{lion}_{derived}",
+                "translation": _floats(at[0]),
+                "rotation": _floats(rot[0]),
+            }
+        )
+        doc.nodes[group]["children"].append(node)
+        doc.animate(node, "translation", times, at)
+        doc.animate(node, "rotation", times, rot)
+
     # the lion head, carried by the head dancer, with its jaw and eyelids
     at, rot = _decompose(animation.head[:, lion])
     rot = continuous(rot)
@@ -617,7 +645,7 @@ def _add_lion(
         _hinge(doc, name + ".eyelids", model.eyelids, meshes.eyelids, blink, times),
     ]
 
-    # the costume, skinned to the lion head and both dancers' pelvis and chest
+    # the costume, skinned to the lion head, the dancers' joints and the derived nodes
     by_name = {doc.nodes[i]["name"]: i for i in range(group, len(doc.nodes))}
     doc.skins.append(
         {

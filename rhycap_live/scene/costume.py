@@ -32,14 +32,29 @@ from .palette import LionPalette
 
 Array = NDArray[np.float64]
 
-#: The influences: the lion head, then ``role.joint`` of the lion's two dancers.
+#: The centre of a dancer's skull in his head joint's frame (``scene.dancer``), metres.
+SKULL = np.array([0.0, 0.1, 0.02])
+
+#: The influences: the lion head, then ``role.joint`` of the lion's two dancers (their
+#: pelvis and chest, and their hips, which swing the skirt a little with the thighs), then
+#: the frames of ``DERIVED_JOINTS``, which are no dancer's joint.
 COSTUME_JOINTS: tuple[str, ...] = (
     "lion_head",
     "head.pelvis",
     "head.chest",
     "tail.pelvis",
     "tail.chest",
+    "head.l_hip",
+    "head.r_hip",
+    "tail.l_hip",
+    "tail.r_hip",
+    "tail.skull",
 )
+#: The influences derived from the poses (:func:`derived_matrices`): ``tail.skull`` is at
+#: the tail dancer's skull, turned as the line from his chest to the head dancer's pelvis,
+#: so the cloth over and beside the tail dancer's head goes where his head goes (when the
+#: head dancer turns and the tail dancer lags aside) without nodding with it.
+DERIVED_JOINTS: tuple[str, ...] = ("tail.skull",)
 #: Which dancer of a lion a role is (its row after the head dancer's).
 _ROLE_ROW = {"head": 0, "tail": 1}
 
@@ -63,8 +78,22 @@ LINING_GAP = 0.006
 #: The head holds the cloth this close to its rim, metres (only there, so that turning it
 #: does not drag the whole front of the costume round); elsewhere the weights fall off as
 #: the distance to the dancers' bones to this power.
-RIM_HOLD = 0.25
+RIM_HOLD = 0.18
 WEIGHT_POWER = 4.0
+#: How strongly an influence draws the cloth, against the others' inverse distance weights
+#: (1 if not listed): the hips only a little (a skirt, not trousers), the tail dancer's
+#: skull strongly...
+STRENGTH: dict[str, float] = {
+    "head.l_hip": 0.5,
+    "head.r_hip": 0.5,
+    "tail.l_hip": 0.5,
+    "tail.r_hip": 0.5,
+    "tail.skull": 10.0,
+}
+#: ...but only within this distance of its bones, metres (fading from half of it).
+ZONE: dict[str, float] = {"tail.skull": 0.7}
+#: Room over the tail dancer's head: the spine's height above his head joint, metres.
+HEAD_ROOM = 0.40
 
 
 @dataclass(frozen=True)
@@ -115,14 +144,53 @@ def _joint_matrix(poses: PoseBatch, rows: NDArray[np.int_], joint: int) -> Array
     return m
 
 
+def _between(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
+    """``(L, 4, 4)`` frames of the lions whose head dancers are ``heads (L,)``: half-way
+    between the head dancer's pelvis and the tail dancer's chest, z along the line from the
+    tail dancer's chest to the head dancer's pelvis, y as near up as that allows (rigid,
+    right-handed)."""
+    h = np.asarray(heads, dtype=np.int_)
+    front = poses.positions[h, INDEX["pelvis"]]
+    back = poses.positions[h + 1, INDEX["chest"]]
+    z = front - back
+    z /= np.maximum(np.linalg.norm(z, axis=-1, keepdims=True), 1e-9)
+    y = np.array([0.0, 1.0, 0.0]) - z[:, 1:2] * z
+    y /= np.maximum(np.linalg.norm(y, axis=-1, keepdims=True), 1e-9)
+    m = np.zeros((len(h), 4, 4))
+    m[:, :3, 0] = np.cross(y, z)
+    m[:, :3, 1] = y
+    m[:, :3, 2] = z
+    m[:, :3, 3] = 0.5 * (front + back)
+    m[:, 3, 3] = 1.0
+    return m
+
+
+def derived_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
+    """``(L, D, 4, 4)`` world transforms (rigid) of the ``DERIVED_JOINTS`` of the lions whose
+    head dancers are the rows ``heads (L,)``."""
+    h = np.asarray(heads, dtype=np.int_)
+    out = []
+    for name in DERIVED_JOINTS:
+        role, part = name.split(".")
+        assert part == "skull"
+        r = h + _ROLE_ROW[role]
+        m = _between(poses, h)
+        m[:, :3, 3] = poses.positions[r, INDEX["head"]] + poses.world[r, INDEX["head"]] @ SKULL
+        out.append(m)
+    return np.stack(out, axis=1)
+
+
 def costume_joint_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     """``(L, K, 4, 4)`` world transforms of the ``COSTUME_JOINTS`` of the lions whose head
     dancers are the rows ``heads (L,)`` (each tail dancer is the next row)."""
     h = np.asarray(heads, dtype=np.int_)
+    derived = derived_matrices(poses, h)
     out = []
     for name in COSTUME_JOINTS:
         if name == "lion_head":
             out.append(head_matrices(poses, h))
+        elif name in DERIVED_JOINTS:
+            out.append(derived[:, DERIVED_JOINTS.index(name)])
         else:
             role, joint = name.split(".")
             out.append(_joint_matrix(poses, h + _ROLE_ROW[role], INDEX[joint]))
@@ -153,29 +221,27 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
         return np.asarray(to_local[:3, :3] @ p + to_local[:3, 3], np.float64)
 
     def skull(row: int) -> Array:
-        p = bind.positions[row, INDEX["head"]] + bind.world[row, INDEX["head"]] @ [0, 0.1, 0.02]
+        p = bind.positions[row, INDEX["head"]] + bind.world[row, INDEX["head"]] @ SKULL
         return np.asarray(to_local[:3, :3] @ p + to_local[:3, 3], np.float64)
 
-    def body(row: int) -> tuple[Array, Array]:
+    def body(row: int, role: str) -> None:
         """Segments of a dancer's upper body (chest, neck, skull, shoulders: what his chest
-        joint moves) and lower body (spine, hips, thighs: his pelvis)."""
+        joint moves, the skull his ``skull`` frame's if there is one), lower body (spine,
+        hips: his pelvis) and legs (thigh and shin: his hip's)."""
         j = {name: local(row, name) for name in INDEX}
-        upper = [
-            (j["chest"], j["head"]),
-            (j["head"], skull(row)),
-            (j["l_shoulder"], j["r_shoulder"]),
-        ]
-        lower = [
-            (j["pelvis"], j["chest"]),
-            (j["l_hip"], j["r_hip"]),
-            (j["l_hip"], j["l_knee"]),
-            (j["r_hip"], j["r_knee"]),
-        ]
-        return np.array(upper), np.array(lower)
+        upper = [(j["chest"], j["head"]), (j["l_shoulder"], j["r_shoulder"])]
+        if f"{role}.skull" in COSTUME_JOINTS:
+            bones[f"{role}.skull"] = np.array([(j["head"], skull(row))])
+        else:
+            upper.append((j["head"], skull(row)))
+        bones[f"{role}.chest"] = np.array(upper)
+        bones[f"{role}.pelvis"] = np.array([(j["pelvis"], j["chest"]), (j["l_hip"], j["r_hip"])])
+        for side in ("l", "r"):
+            bones[f"{role}.{side}_hip"] = np.array([(j[f"{side}_hip"], j[f"{side}_knee"])])
 
     bones = {"lion_head": np.stack([rim[:-1], rim[1:]], axis=1)}
     for role, row in _ROLE_ROW.items():
-        bones[f"{role}.chest"], bones[f"{role}.pelvis"] = body(row)
+        body(row, role)
     tail_head = local(1, "head")
     tail_chest = local(1, "chest")
     tail_pelvis = local(1, "pelvis")
@@ -187,7 +253,9 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
         rim=rim,
         key_u=np.array([0.0, 0.24, 0.5, REAR_START]),
         z_top=np.array([top[2], tail_head[2] - 0.06, tail_chest[2], z_rear]),
-        y_top=np.array([top[1], tail_head[1] + 0.33, tail_chest[1] + 0.33, tail_pelvis[1] + 0.42]),
+        y_top=np.array(
+            [top[1], tail_head[1] + HEAD_ROOM, tail_chest[1] + 0.33, tail_pelvis[1] + 0.42]
+        ),
         z_hem=np.array([-0.06, -0.2, tail_chest[2] + 0.08, z_rear]),
         y_hem=np.array([hem + 0.04, hem, hem, hem + 0.02]),
         width=np.array([0.40, 0.46, 0.48, 0.47]),
@@ -291,16 +359,23 @@ def _weights(layout: _Layout, points: Array) -> Array:
     frame); rows sum to 1 and at most four are > 0.
 
     The lion head holds the cloth within RIM_HOLD of its rim (fading smoothly to nothing
-    there); the rest follows the dancers' bodies by inverse distance to their bones (each
-    dancer's upper and lower body) to the power WEIGHT_POWER, so the cloth follows what is
-    under it and blends smoothly in between. The smallest of the four body weights is taken
-    off the others, so that at most three are > 0 and the weights stay continuous."""
+    there); the rest follows the body influences (the dancers' pelvises, chests and hips,
+    and the tail dancer's skull frame) by inverse distance to their bones to the power
+    WEIGHT_POWER, scaled by each one's STRENGTH and faded out beyond its ZONE, so the cloth
+    follows what is under it and blends smoothly in between. The fourth largest body weight
+    is taken off all of them, so that at most three body weights (four with the head's) are
+    > 0 and the weights stay continuous."""
     lion = 1.0 - _smoothstep(_distance(points, layout.bones["lion_head"]), 0.0, RIM_HOLD)
     bodies = [name for name in COSTUME_JOINTS if name != "lion_head"]
     d = np.stack([_distance(points, layout.bones[name]) for name in bodies], axis=-1)
     w = np.maximum(d, 1e-4) ** -WEIGHT_POWER
+    w *= np.array([STRENGTH.get(name, 1.0) for name in bodies])
+    for i, name in enumerate(bodies):
+        if name in ZONE:
+            w[:, i] *= 1.0 - _smoothstep(d[:, i], 0.5 * ZONE[name], ZONE[name])
     w /= w.sum(axis=-1, keepdims=True)
-    w = np.maximum(w - w.min(axis=-1, keepdims=True), 0.0)
+    if len(bodies) > 3:
+        w = np.maximum(w - np.sort(w, axis=-1)[:, -4:-3], 0.0)
     w *= ((1.0 - lion) / w.sum(axis=-1))[:, None]
     out = np.zeros((len(points), len(COSTUME_JOINTS)))
     out[:, COSTUME_JOINTS.index("lion_head")] = lion

@@ -18,9 +18,11 @@ from rhycap_live.core.pose_solver import PoseBatch
 from rhycap_live.formats.play import load_play
 from rhycap_live.scene.costume import (
     COSTUME_JOINTS,
+    DERIVED_JOINTS,
     SkinnedMesh,
     costume_joint_matrices,
     costume_model,
+    derived_matrices,
     skin,
 )
 from rhycap_live.scene.dancer import SEGMENTS
@@ -109,7 +111,7 @@ def test_skinned_mesh_is_valid(model: SkinnedMesh) -> None:
     assert COSTUME_JOINTS[0] == "lion_head"
     for name in COSTUME_JOINTS[1:]:
         role, joint = name.split(".")
-        assert role in ("head", "tail") and joint in INDEX
+        assert role in ("head", "tail") and (joint in INDEX) != (name in DERIVED_JOINTS)
     assert mesh.positions.dtype == np.float32 and mesh.positions.shape == (v, 3)
     assert mesh.indices.dtype == np.uint32 and int(mesh.indices.max()) < v
     assert np.isfinite(mesh.positions).all()
@@ -143,8 +145,11 @@ def test_weights_blend_smoothly(model: SkinnedMesh) -> None:
     w = _dense(model)
     t = model.mesh.indices.astype(np.int64)
     edges = np.concatenate([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]])
-    change = np.abs(w[edges[:, 0]] - w[edges[:, 1]]).sum(axis=1)
-    assert np.percentile(change, 99) < 1.0
+    per = np.abs(w[edges[:, 0]] - w[edges[:, 1]])
+    change = per.sum(axis=1)
+    # (the sum over K influences: a little more with more of them; each one alone small)
+    assert np.percentile(change, 99) < 1.2
+    assert np.all(np.percentile(per, 99, axis=0) < 0.5)
     assert np.median(change) < 0.15
     # every influence holds some of the cloth
     assert np.all(w.max(axis=0) > 0.5)
@@ -284,3 +289,39 @@ def test_follows_a_real_play() -> None:
             start = pos.copy()
         moved = max(moved, float(np.abs(pos - start).max()))
     assert moved > 0.1  # it really danced
+
+
+def test_derived_frames_are_rigid_and_follow_the_tail_dancers_skull() -> None:
+    director = Director(default_starts(2))
+    poses = director.advance(0.0).poses
+    heads = np.array([0, 2])
+    m = derived_matrices(poses, heads)
+    assert m.shape == (2, len(DERIVED_JOINTS), 4, 4)
+    rot = m[..., :3, :3]
+    np.testing.assert_allclose(
+        rot @ np.swapaxes(rot, -1, -2), np.broadcast_to(np.eye(3), rot.shape), atol=1e-12
+    )
+    np.testing.assert_allclose(np.linalg.det(rot), 1.0, atol=1e-12)
+    skull = m[:, DERIVED_JOINTS.index("tail.skull"), :3, 3]
+    head = poses.positions[heads + 1, INDEX["head"]]
+    np.testing.assert_allclose(np.linalg.norm(skull - head, axis=1), np.hypot(0.1, 0.02), atol=1e-9)
+
+
+def test_dancers_stay_inside_the_lion_awakes() -> None:
+    """The Lion Awakes at 10 fps (the head dancer turning while the tail dancer lags aside,
+    wide stances): the dancers hardly ever poke through the cloth, and never far."""
+    director = Director(default_starts(1))
+    play = load_play(PLAYS / "lion_awakes.toml")
+    commands, seconds = script_commands([play], [0], PlaySettings())
+    director.schedule(commands)
+    model = costume_model(PALETTES[0])
+    heads = np.array([0])
+    fps = 10
+    depths = []
+    for k in range(int(seconds * fps) + 1):
+        poses = director.advance(k / fps).poses
+        pos, _ = skin(model, costume_joint_matrices(poses, heads))
+        depths.append(_depth(pos[0].astype(np.float64), poses, [0, 1])[0])
+    d = np.array(depths)
+    assert np.mean(d > 0.02) < 0.03, np.mean(d > 0.02)
+    assert d.max() < 0.05, d.max()

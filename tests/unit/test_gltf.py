@@ -24,9 +24,11 @@ from rhycap_live.formats import gltf
 from rhycap_live.formats.play import load_play
 from rhycap_live.scene.costume import (
     COSTUME_JOINTS,
+    DERIVED_JOINTS,
     SkinnedMesh,
     costume_joint_matrices,
     costume_model,
+    derived_matrices,
     skin,
 )
 from rhycap_live.scene.dancer import SEGMENTS, segment_colour, segment_matrices, segment_mesh
@@ -586,3 +588,22 @@ def test_bad_input_is_refused(run: Run, tmp_path: Path) -> None:
         gltf.write_glb(path, body, lonely, anim)
     assert path.read_bytes() == b"old"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["kept.glb"]
+
+
+def test_derived_costume_nodes(run: Run) -> None:
+    """Each lion's costume influences that are no dancer's joint are animated nodes under its
+    group, their world transforms :func:`derived_matrices` at every checked frame."""
+    glb = run.glb
+    nodes = glb.doc["nodes"]
+    animated = {
+        (c["target"]["node"], c["target"]["path"]) for c in glb.doc["animations"][0]["channels"]
+    }
+    for k in CHECK_FRAMES:
+        derived = derived_matrices(run.poses[k], _heads(run))
+        for lion in range(LIONS):
+            group = glb.node_index(f"lion{lion}")
+            for d, name in enumerate(DERIVED_JOINTS):
+                node = glb.node_index(f"lion{lion}_{name}")
+                assert node in nodes[group]["children"] and "mesh" not in nodes[node]
+                assert {(node, "translation"), (node, "rotation")} <= animated
+                np.testing.assert_allclose(run.worlds(k)[node], derived[lion, d], atol=TOL, rtol=0)
