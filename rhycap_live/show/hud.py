@@ -224,11 +224,10 @@ class Hud:
         """Refresh every text and the lane from the watch (once per drawn frame)."""
         w = self.watch
         status = w.status()
-        self.tempo.text = f"{status.tempo_bpm:5.1f} BPM  ({status.tempo_source})"
-        self.where.text = f"{status.position}   clock: {status.clock}   t {w.t:6.2f} s"
-        self.ports.text = (
-            "\n".join(f"{name}: {state}" for name, state in status.ports) or "no MIDI ports"
-        )
+        _set(self.tempo, f"{status.tempo_bpm:5.1f} BPM  ({status.tempo_source})")
+        _set(self.where, f"{status.position}   clock: {status.clock}")
+        ports = "\n".join(f"{name}: {state}" for name, state in status.ports)
+        _set(self.ports, ports or "no MIDI ports")
         lions = w.director.lions
         lines = []
         for lion in range(min(lions, 6)):
