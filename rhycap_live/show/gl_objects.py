@@ -209,13 +209,18 @@ class OffscreenTarget:
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, self.fbo)
         gl.glViewport(0, 0, self.width, self.height)
 
-    def read(self) -> NDArray[np.uint8]:
-        """The finished image ``(height, width, 3)``, top row first."""
+    def _resolve(self) -> None:
+        """Resolve the multisampled picture into the plain target, and read from that."""
         w, h = self.width, self.height
         gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, self.fbo)
         gl.glBindFramebuffer(gl.GL_DRAW_FRAMEBUFFER, self.resolve_fbo)
         gl.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, gl.GL_COLOR_BUFFER_BIT, gl.GL_NEAREST)
         gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, self.resolve_fbo)
+
+    def read(self) -> NDArray[np.uint8]:
+        """The finished image ``(height, width, 3)``, top row first."""
+        w, h = self.width, self.height
+        self._resolve()
         gl.glPixelStorei(gl.GL_PACK_ALIGNMENT, 1)
         out = np.empty((h, w, 4), np.uint8)
         gl.glReadPixels(0, 0, w, h, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE, out.ctypes.data)
@@ -225,10 +230,7 @@ class OffscreenTarget:
     def blit_to_screen(self) -> None:
         """Copy the (resolved) picture into the window's own framebuffer."""
         w, h = self.width, self.height
-        gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, self.fbo)
-        gl.glBindFramebuffer(gl.GL_DRAW_FRAMEBUFFER, self.resolve_fbo)
-        gl.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, gl.GL_COLOR_BUFFER_BIT, gl.GL_NEAREST)
-        gl.glBindFramebuffer(gl.GL_READ_FRAMEBUFFER, self.resolve_fbo)
+        self._resolve()
         gl.glBindFramebuffer(gl.GL_DRAW_FRAMEBUFFER, 0)
         gl.glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, gl.GL_COLOR_BUFFER_BIT, gl.GL_NEAREST)
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, 0)

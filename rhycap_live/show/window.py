@@ -90,29 +90,16 @@ class ShowWindow:
         self.clock = clock or show.clock or time.monotonic
         self._sleep = sleep
         self._start: float | None = None if show.clock is None else 0.0
-        config = None
+        options = {"resizable": True, "fullscreen": fullscreen, "visible": visible}
         try:
             config = gl.Config(  # type: ignore[abstract]
                 double_buffer=True, depth_size=24, major_version=3, minor_version=3
             )
             self.window = pyglet.window.Window(
-                size[0],
-                size[1],
-                "rhycap-live",
-                resizable=True,
-                config=config,
-                fullscreen=fullscreen,
-                visible=visible,
+                size[0], size[1], "rhycap-live", config=config, **options
             )
-        except pyglet.window.NoSuchConfigException:
-            self.window = pyglet.window.Window(
-                size[0],
-                size[1],
-                "rhycap-live",
-                resizable=True,
-                fullscreen=fullscreen,
-                visible=visible,
-            )
+        except pyglet.window.NoSuchConfigException:  # take what the display offers
+            self.window = pyglet.window.Window(size[0], size[1], "rhycap-live", **options)
         self.watch = Watch(show.director, show.conductor, show.ports)
         self.audio = WindowAudio(sounds_of(show))
         if self.audio.reason and self.audio.sounds:
