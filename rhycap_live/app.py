@@ -263,6 +263,7 @@ def replay(
                 recording,
                 seconds,
                 options.fps,
+                ports=lambda: [(Path(recording.source).name, "replaying")],
                 settings=options.settings,
             )
         )
