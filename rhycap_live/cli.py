@@ -356,17 +356,13 @@ def _windowed(options, args: argparse.Namespace):  # type: ignore[no-untyped-def
 
 def _check_gl() -> None:
     """Fail with one line when headless OpenGL cannot start (no EGL, no Mesa)."""
-    try:
-        import pyglet.window
+    from .show.gl_setup import INSTALL_HINT, headless_gl_problem
 
-        pyglet.window.Window(16, 16, visible=False).close()
-    except Exception as err:  # pyglet raises several kinds; all mean the same to a user
+    problem = headless_gl_problem()
+    if problem is not None:
         raise ArgumentError(
-            "--video",
-            "",
-            f"headless OpenGL (EGL) does not start here: {err}; "
-            "install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri)",
-        ) from None
+            "--video", "", f"headless OpenGL (EGL) does not start here: {problem}; {INSTALL_HINT}"
+        )
 
 
 def _report(summary, args: argparse.Namespace | None = None) -> None:  # type: ignore[no-untyped-def]

@@ -540,10 +540,14 @@ def run(argv: Sequence[str] | None = None) -> int:
     if args.what in ("all", "render"):
         from . import render as render_bench  # pyglet: only when asked for
 
-        render_res = render_bench.bench_render(args.quick)
-        out["render"] = render_res
         print()
-        print("\n".join(render_bench.report_lines(render_res)))
+        try:
+            render_res = render_bench.bench_render(args.quick)
+        except render_bench.NoOpenGL as exc:
+            print(f"render: skipped: {exc}")
+        else:
+            out["render"] = render_res
+            print("\n".join(render_bench.report_lines(render_res)))
     if args.json is not None:
         args.json.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
         print(f"\nwrote {args.json}")

@@ -103,11 +103,18 @@ def bench_render_case(lions: int, frames: int, size: tuple[int, int] = SIZE) -> 
     }
 
 
+class NoOpenGL(RuntimeError):
+    """Headless OpenGL does not start on this machine."""
+
+
 def bench_render(quick: bool = False) -> dict[str, Any]:
-    """Both troupe sizes, and the target's verdict."""
-    from ..show.gl_setup import use_headless
+    """Both troupe sizes, and the target's verdict; ``NoOpenGL`` where EGL is missing."""
+    from ..show.gl_setup import INSTALL_HINT, headless_gl_problem, use_headless
 
     use_headless(True)
+    problem = headless_gl_problem()
+    if problem is not None:
+        raise NoOpenGL(f"headless OpenGL (EGL) does not start here ({problem}): {INSTALL_HINT}")
     frames = QUICK_FRAMES if quick else FRAMES
     rows = [bench_render_case(lions, frames) for lions in LIONS]
     eight = next(r for r in rows if r["lions"] == max(LIONS))

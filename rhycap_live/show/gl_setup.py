@@ -30,3 +30,19 @@ def use_headless(headless: bool) -> None:
         raise RuntimeError("pyglet.window was imported before the headless choice was made")
     pyglet.options["headless"] = headless
     pyglet.options["shadow_window"] = False
+
+
+#: What to install where headless OpenGL does not start (Debian's package names).
+INSTALL_HINT = "install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri)"
+
+
+def headless_gl_problem() -> str | None:
+    """Why headless OpenGL does not start here (after ``use_headless(True)``), or None
+    when a hidden EGL window opens."""
+    try:
+        import pyglet.window
+
+        pyglet.window.Window(16, 16, visible=False).close()
+    except Exception as err:  # pyglet raises several kinds; all mean no GL here
+        return str(err) or type(err).__name__
+    return None
