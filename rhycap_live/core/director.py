@@ -247,10 +247,11 @@ class Director:
             taken.add(slot)
             if (
                 cmd.kind == "gesture"
-                and cmd.source != "finale"
+                and cmd.source in ("play", "phrase")
                 and t < self._finale_until[cmd.lion]
             ):
-                continue  # the lion is eating the greens; the play's gesture gives way
+                continue  # the lion is eating the greens: the play's gesture gives way
+            # (a drummer's pad or key still plays: the drum leads the lion)
             forms = self.stance_form if cmd.kind == "stance" else self.gesture_form
             groups[(cmd.kind, forms[cmd.lion], cmd.code.form)].append(cmd)
         records: list[ActionRecord] = []

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from rhycap_live.core.body import adult
-from rhycap_live.core.commands import GoalCommand, PlaySettings, script_commands
+from rhycap_live.core.commands import ActionCommand, GoalCommand, PlaySettings, script_commands
 from rhycap_live.core.director import Director, Frame, LionStart
 from rhycap_live.core.navigation import (
     ARRIVAL,
@@ -20,6 +20,7 @@ from rhycap_live.core.navigation import (
     trail_point,
 )
 from rhycap_live.core.planner import Planner
+from rhycap_live.core.script import ActionCode
 from rhycap_live.core.stage import Box, Circle, LionSpec, Stage
 from rhycap_live.formats.play import load_play
 
@@ -178,3 +179,16 @@ def test_stage_runs_are_deterministic() -> None:
     a = pelvises(run_stage(CORNER, 6.0))
     b = pelvises(run_stage(CORNER, 6.0))
     assert np.array_equal(a, b)
+
+
+def test_a_pad_gesture_plays_over_the_finale(corner_run: list[Frame]) -> None:
+    """While the lion eats the greens the play's gestures give way, but the drummer's do
+    not: a pad gesture at the instant a finale gesture would start plays instead of it."""
+    finale = [a for f in corner_run for a in f.actions if a.source == "finale"]
+    second = finale[1]
+    pad = ActionCommand(second.t_start, 0, "gesture", ActionCode(4, 1, 9, 4), 100.0,
+                        0.5, 0.5, "midi")  # fmt: skip
+    frames = run_stage(CORNER, second.t_start + 1.0, [pad])  # type: ignore[list-item]
+    at = [a for f in frames for a in f.actions if a.kind == "gesture" and a.dancer == 0
+          and abs(a.t_start - second.t_start) < 1e-9]  # fmt: skip
+    assert [a.source for a in at] == ["midi"] and at[0].code == "4194"
