@@ -21,9 +21,6 @@ Random targets come from a seeded generator, so runs are comparable.
 from __future__ import annotations
 
 import argparse
-import json
-import os
-import platform
 import sys
 import time
 from collections.abc import Sequence
@@ -46,6 +43,7 @@ from ..core.pose_solver import limb_chains
 from ..core.rotations import axis_angle, euler_zxy
 from ..core.script import Play
 from ..formats.play import load_play
+from .report import banner, machine, parse, write_json
 
 Array = NDArray[np.float64]
 
@@ -370,17 +368,6 @@ def bench_ik(
 # ---------------------------------------------------------------- report
 
 
-def machine() -> dict[str, Any]:
-    """The machine the numbers were measured on."""
-    return {
-        "platform": platform.platform(),
-        "processor": platform.processor() or platform.machine(),
-        "python": f"{platform.python_implementation()} {platform.python_version()}",
-        "numpy": np.__version__,
-        "cpu_count": os.cpu_count(),
-    }
-
-
 def _pass(ok: bool) -> str:
     return "PASS" if ok else "FAIL"
 
@@ -478,17 +465,11 @@ def run(argv: Sequence[str] | None = None) -> int:
     Returns 0 when the benchmarks ran (whether or not they met their targets), 2 on bad
     arguments, 1 when the bundled plays cannot be found.
     """
-    try:
-        args = _parser().parse_args(None if argv is None else list(argv))
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else 2
+    args = parse(_parser(), argv)
+    if isinstance(args, int):
+        return args
     out: dict[str, Any] = {"machine": machine(), "quick": args.quick}
-    m = out["machine"]
-    print(f"rhycap_live {rhycap_live.__version__} benchmarks{' (quick)' if args.quick else ''}")
-    print(
-        f"machine: {m['platform']} ({m['processor']}); {m['python']}; numpy {m['numpy']};"
-        f" {m['cpu_count']} CPUs"
-    )
+    banner("benchmarks", args.quick, out["machine"])
     if args.what in ("all", "engine"):
         try:
             seconds = 0.5 if args.quick else script_seconds()
@@ -548,9 +529,7 @@ def run(argv: Sequence[str] | None = None) -> int:
         else:
             out["render"] = render_res
             print("\n".join(render_bench.report_lines(render_res)))
-    if args.json is not None:
-        args.json.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
-        print(f"\nwrote {args.json}")
+    write_json(args.json, out)
     return 0
 
 

@@ -37,7 +37,6 @@ in the next frame. Missing a target is reported, not an error.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -53,8 +52,6 @@ import mido
 import numpy as np
 import rtmidi
 
-import rhycap_live
-
 from ..app import build_director, load_phrases
 from ..core.commands import Command, PlaySettings, script_commands
 from ..core.conductor import Conductor
@@ -64,8 +61,9 @@ from ..core.stage import Stage
 from ..formats.mapping import default_mapping
 from ..formats.play import load_play
 from ..live.ports import PortError, PortInput, find_port, pick_api
-from .engine import DEFAULT_FPS, WARMUP_FRAMES, machine, plays_dir
+from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
+from .report import banner, machine, parse, write_json
 
 #: The kick: ``step`` in the default (General MIDI) mapping.
 KICK = 36
@@ -656,23 +654,15 @@ def _parser() -> argparse.ArgumentParser:
 def run(argv: Sequence[str] | None = None) -> int:
     """``python -m rhycap_live.bench.live [--quick] [--json FILE]``; prints the report.
     Returns 0 when it ran or was skipped for want of a MIDI system, 2 on bad arguments."""
-    try:
-        args = _parser().parse_args(None if argv is None else list(argv))
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else 2
+    args = parse(_parser(), argv)
+    if isinstance(args, int):
+        return args
     m = machine()
-    print(f"rhycap_live {rhycap_live.__version__} live benchmark{' (quick)' if args.quick else ''}")
-    print(
-        f"machine: {m['platform']} ({m['processor']}); {m['python']}; numpy {m['numpy']};"
-        f" {m['cpu_count']} CPUs"
-    )
+    banner("live benchmark", args.quick, m)
     res = bench_live(QUICK_HITS if args.quick else HITS, quick=args.quick)
     print()
     print("\n".join(report_lines(res)))
-    if args.json is not None:
-        out = {"machine": m, "quick": args.quick, "live": res}
-        args.json.write_text(json.dumps(out, indent=2) + "\n", encoding="utf-8")
-        print(f"\nwrote {args.json}")
+    write_json(args.json, {"machine": m, "quick": args.quick, "live": res})
     return 0
 
 

@@ -32,7 +32,6 @@ its build. Missing a target is reported, not an error.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -47,8 +46,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-import rhycap_live
-
 from ..app import build_director
 from ..core.body import adult
 from ..core.commands import PlaySettings, script_commands
@@ -57,7 +54,8 @@ from ..core.navigation import PlanLike
 from ..core.planner import NF1_UNREACHED, Planner
 from ..core.stage import Circle, LionSpec, Stage
 from ..formats.play import load_play
-from .engine import DEFAULT_FPS, WARMUP_FRAMES, machine, plays_dir
+from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
+from .report import banner, machine, parse, write_json
 
 Array = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -789,18 +787,11 @@ def run(argv: Sequence[str] | None = None) -> int:
     """``python -m rhycap_live.bench.planner [--quick] [--json FILE]``; prints the report.
     Returns 0 when the benchmark ran (whether or not it met its targets), 2 on bad
     arguments, 1 when the bundled plays cannot be found."""
-    try:
-        args = _parser().parse_args(None if argv is None else list(argv))
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else 2
+    args = parse(_parser(), argv)
+    if isinstance(args, int):
+        return args
     m = machine()
-    print(
-        f"rhycap_live {rhycap_live.__version__} planner benchmark{' (quick)' if args.quick else ''}"
-    )
-    print(
-        f"machine: {m['platform']} ({m['processor']}); {m['python']}; numpy {m['numpy']};"
-        f" {m['cpu_count']} CPUs"
-    )
+    banner("planner benchmark", args.quick, m)
     try:
         res = bench_planner(args.quick)
     except FileNotFoundError as exc:
@@ -808,10 +799,7 @@ def run(argv: Sequence[str] | None = None) -> int:
         return 1
     print()
     print("\n".join(report_lines(res)))
-    if args.json is not None:
-        data = {"machine": m, "quick": args.quick, "planner": res}
-        args.json.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-        print(f"\nwrote {args.json}")
+    write_json(args.json, {"machine": m, "quick": args.quick, "planner": res})
     return 0
 
 

@@ -1,0 +1,51 @@
+"""What every benchmark's command line shares: parsing its options without exiting, the
+banner naming the machine, and the JSON file of the numbers."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import rhycap_live
+
+
+def machine() -> dict[str, Any]:
+    """The machine the numbers were measured on."""
+    return {
+        "platform": platform.platform(),
+        "processor": platform.processor() or platform.machine(),
+        "python": f"{platform.python_implementation()} {platform.python_version()}",
+        "numpy": np.__version__,
+        "cpu_count": os.cpu_count(),
+    }
+
+
+def parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace | int:
+    """The parsed options, or the exit status argparse asked for (2 on bad arguments)."""
+    try:
+        return parser.parse_args(None if argv is None else list(argv))
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else 2
+
+
+def banner(what: str, quick: bool, m: dict[str, Any]) -> None:
+    """Print which benchmark of which version runs on which machine."""
+    print(f"rhycap_live {rhycap_live.__version__} {what}{' (quick)' if quick else ''}")
+    print(
+        f"machine: {m['platform']} ({m['processor']}); {m['python']}; numpy {m['numpy']};"
+        f" {m['cpu_count']} CPUs"
+    )
+
+
+def write_json(path: Path | None, data: dict[str, Any]) -> None:
+    """Also write the numbers to ``path`` (if given) and say so."""
+    if path is not None:
+        path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        print(f"\nwrote {path}")
