@@ -49,7 +49,8 @@ def open_sender(port: str, api: str = "jack"):  # type: ignore[no-untyped-def]
         hits = [i for i, p in enumerate(ports) if port in p]
         if hits:
             out.open_port(hits[0])
-            return out
+            time.sleep(0.2)  # JACK makes the connection in its own time: a note sent at
+            return out  # once may find no port at the other end yet
         if time.monotonic() > deadline:
             raise AssertionError(f"the show's port {port} never appeared: {ports}")
         time.sleep(0.1)
@@ -251,11 +252,9 @@ def test_clock_drives_the_grid_and_a_lost_clock_is_reported(
     assert "clock clock lost" in stderr, stderr
     actions = [line for line in lines(trace) if line["type"] == "action"]
     assert actions, "no action"
-    # JACK delivers MIDI once a 1.3 ms period and the sender is Python on a busy machine;
-    # the estimator's 0.5 BPM under +-1 ms jitter is a unit test (test_tempo.py)
     # from two beats of clock on the estimate holds (JACK delivers MIDI once a 1.3 ms period
     # and the sender is Python on a busy machine: 1 BPM here; 0.5 BPM under +-1 ms jitter is
-    # the estimator's unit test)
+    # the estimator's unit test, test_tempo.py)
     assert all(abs(a["tempo_bpm"] - 132.0) < 1.0 for a in actions)
 
 
