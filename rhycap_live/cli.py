@@ -311,7 +311,7 @@ def _view(args: argparse.Namespace, live: bool = False):  # type: ignore[no-unty
         )
     if offline:
         use_headless(True)
-        _check_gl()
+        _check_gl("--video" if args.video is not None else "--frames")
         from .show.offline import OfflineView
 
         def offline_view(show):  # type: ignore[no-untyped-def]
@@ -354,14 +354,14 @@ def _windowed(options, args: argparse.Namespace):  # type: ignore[no-untyped-def
     return replace(options, until_closed=in_window)
 
 
-def _check_gl() -> None:
+def _check_gl(flag: str) -> None:
     """Fail with one line when headless OpenGL cannot start (no EGL, no Mesa)."""
     from .show.gl_setup import INSTALL_HINT, headless_gl_problem
 
     problem = headless_gl_problem()
     if problem is not None:
         raise ArgumentError(
-            "--video", "", f"headless OpenGL (EGL) does not start here: {problem}; {INSTALL_HINT}"
+            flag, "", f"headless OpenGL (EGL) does not start here: {problem}; {INSTALL_HINT}"
         )
 
 

@@ -55,7 +55,6 @@ The same seed gives the same performance up to the real-time scheduling (a JACK 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import math
 import os
@@ -67,10 +66,11 @@ import sys
 import tempfile
 import threading
 import time
-from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
+
+from rhycap_live.live.ports import quiet_stderr
 
 REPO = Path(__file__).resolve().parents[1]
 STAGE = REPO / "plays" / "stages" / "courtyard.toml"
@@ -250,20 +250,6 @@ def _rtmidi() -> Any:
     import rtmidi
 
     return rtmidi
-
-
-@contextlib.contextmanager
-def quiet_stderr() -> Iterator[None]:
-    """File descriptor 2 to /dev/null (libjack reports a failed probe there)."""
-    sys.stderr.flush()
-    saved, null = os.dup(2), os.open(os.devnull, os.O_WRONLY)
-    try:
-        os.dup2(null, 2)
-        yield
-    finally:
-        os.dup2(saved, 2)
-        os.close(saved)
-        os.close(null)
 
 
 def jack_up(server: subprocess.Popen[bytes], timeout: float = 10.0) -> bool:

@@ -62,8 +62,7 @@ def bench_render_case(lions: int, frames: int, size: tuple[int, int] = SIZE) -> 
 
     window = pyglet.window.Window(16, 16, visible=False)
     conductor = Conductor(Mapping("bench"), lions, play.tempo_bpm, "play")
-    show = Show(build_director(stage), stage, conductor, [play], None, seconds, FPS)
-    show.director = director  # the watch reads the troupe that made the frames
+    show = Show(director, stage, conductor, [play], None, seconds, FPS)
     watch = Watch(director, conductor)
     view = StageView(show, watch, window, size)
     view.camera.frame_stage(stage.bounds)

@@ -92,7 +92,8 @@ class Conductor:
         self.state = [LionState() for _ in range(lions)]
         self._slots: dict[tuple[int, ActionKind], _Slot] = {}
         self._ready: list[Command] = []
-        #: Messages for the screen (a missing phrase, an unrouted lion), oldest first.
+        #: Messages for the screen (a missing phrase, an unrouted lion), oldest first;
+        #: append-only: each reader (the terminal, the window) keeps its own place.
         self.messages: list[str] = []
         #: When each lion's current action of a kind ends (the director's, set by the
         #: caller; a play or phrase under the pads keeps a hit waiting until then).

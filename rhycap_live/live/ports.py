@@ -72,7 +72,7 @@ def pick_api(name: str | None) -> tuple[str, int]:
     for candidate in names:
         if candidate == "alsa" and not Path("/dev/snd/seq").exists():
             continue  # no sequencer: probing would only make libasound complain on stderr
-        with _quiet_stderr():  # libjack and libasound report a failed probe on stderr
+        with quiet_stderr():  # libjack and libasound report a failed probe on stderr
             try:
                 rtmidi.MidiIn(APIS[candidate], "rhycap-live probe").delete()
             except (SystemError, RuntimeError, rtmidi.RtMidiError):
@@ -87,7 +87,7 @@ def pick_api(name: str | None) -> tuple[str, int]:
 
 
 @contextlib.contextmanager
-def _quiet_stderr() -> Iterator[None]:
+def quiet_stderr() -> Iterator[None]:
     """Send the process's stderr (file descriptor 2, where C libraries write) to /dev/null."""
     sys.stderr.flush()
     saved = os.dup(2)

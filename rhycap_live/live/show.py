@@ -101,6 +101,7 @@ def run_live(
     recorder = Recorder(live.record, bpm) if live.record is not None else None
     drums = DrumsOut(api, live.drums_out) if live.drums_out is not None else None
     shown: dict[str, str] = {}
+    reported: list[str] = []  # the conductor's messages printed so far
 
     def report(key: str, text: str) -> None:
         if shown.get(key) != text:
@@ -124,9 +125,9 @@ def run_live(
             f"tempo {conductor.bpm(t):.0f} BPM ({conductor.tempo_source}), "
             f"clock {conductor.clock.status(t)}",
         )
-        for message in conductor.messages:
+        for message in conductor.messages[len(reported) :]:
             report(f"msg {message}", message)
-        conductor.messages.clear()
+            reported.append(message)
         commands = conductor.due(t)
         if cursor is not None:
             commands += cursor.due(conductor.grid, t)

@@ -26,6 +26,7 @@ from ..core.pose_solver import PoseBatch
 from ..core.rotations import axis_angle
 from .mesh import (
     Mesh,
+    disc,
     flipped,
     merge,
     spikes,
@@ -362,7 +363,7 @@ def _eyebrows(palette: LionPalette, eyes: Array) -> Mesh:
 def _mirror_and_horn(palette: LionPalette) -> Mesh:
     p, n = on_shell(np.array([0.0, 0.34, 0.28]))
     rot = _frame(n)
-    mirror = _paint(_placed(_disc(0.065, 20), rot, p + 0.012 * n), MIRROR)
+    mirror = _paint(_placed(disc(0.065, 20), rot, p + 0.012 * n), MIRROR)
     ring = _paint(_placed(_torus(0.072, 0.014, 20, 6), rot, p + 0.008 * n), palette.accent)
     # the horn: a short, thick cone that curls forward, on a ring of fur
     hp, hn = on_shell(np.array([0.0, 0.45, 0.06]))
@@ -375,22 +376,6 @@ def _mirror_and_horn(palette: LionPalette) -> Mesh:
     around = np.cos(ang) * np.array([1.0, 0.0, 0.0]) + np.sin(ang) * side
     collar = _fur_row(hp + 0.05 * around, around + 0.8 * hn, 0.045, 0.014, palette.trim)
     return merge([mirror, ring, horn, collar])
-
-
-def _disc(radius: float, segments: int) -> Mesh:
-    """A flat disc in the xy plane facing +z (white)."""
-    phi = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
-    ring = np.stack([np.cos(phi), np.sin(phi), 0 * phi], -1)
-    pos = np.concatenate([[[0.0, 0.0, 0.0]], radius * ring])
-    k = np.arange(segments)
-    tri = np.stack([np.zeros(segments, int), 1 + k, 1 + (k + 1) % segments], -1)
-    nrm = np.tile([0.0, 0.0, 1.0], (segments + 1, 1))
-    return Mesh(
-        pos.astype(np.float32),
-        nrm.astype(np.float32),
-        np.ones_like(pos, dtype=np.float32),
-        tri.astype(np.uint32),
-    )
 
 
 def _fan(centre: Array, ring: Array, up: bool) -> Mesh:

@@ -132,12 +132,13 @@ def box(size: Sequence[float], centre: Sequence[float] = (0.0, 0.0, 0.0)) -> Mes
 
 
 def disc(radius: float = 1.0, segments: int = 32) -> Mesh:
-    """A flat disc in the xz plane facing +y (white); its centre vertex first."""
+    """A flat disc in the xy plane facing +z (white); its centre vertex first."""
     phi = np.linspace(0.0, 2 * np.pi, segments, endpoint=False)
-    pos = np.concatenate([[[0.0, 0.0, 0.0]], np.stack([np.sin(phi), 0 * phi, np.cos(phi)], -1)])
+    ring = np.stack([np.cos(phi), np.sin(phi), 0 * phi], -1)
+    pos = np.concatenate([[[0.0, 0.0, 0.0]], radius * ring])
     k = np.arange(segments)
     tri = np.stack([np.zeros(segments, int), 1 + k, 1 + (k + 1) % segments], -1)
-    return _mesh(radius * pos, np.tile([0.0, 1.0, 0.0], (segments + 1, 1)), tri.astype(np.uint32))
+    return _mesh(pos, np.tile([0.0, 0.0, 1.0], (segments + 1, 1)), tri.astype(np.uint32))
 
 
 def vertex_normals(positions: NDArray[np.floating], indices: NDArray[np.integer]) -> F32:

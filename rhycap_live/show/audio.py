@@ -6,11 +6,9 @@ Times in seconds of run time; samples float32 at ``RATE`` Hz.
 
 from __future__ import annotations
 
-import numpy as np
-
 from ..app import Show
 from ..core.conductor import HitRecord
-from .soundtrack import Sound, hit_sounds, play_sounds
+from .soundtrack import Sound, hit_sounds, pcm16, play_sounds
 
 RATE = 48000
 
@@ -77,7 +75,6 @@ class WindowAudio:
         source = self._sources.get(key)
         if source is None:
             samples = render(sound.instrument, key[1], key[2], RATE)
-            pcm = (np.clip(samples, -1.0, 1.0) * 32767).astype("<i2").tobytes()
-            source = StaticMemorySource(pcm, AudioFormat(1, 16, RATE))
+            source = StaticMemorySource(pcm16(samples).tobytes(), AudioFormat(1, 16, RATE))
             self._sources[key] = source
         return source

@@ -10,10 +10,6 @@ import os
 import sys
 
 
-class NoDisplayError(RuntimeError):
-    """A window was asked for where there is no display."""
-
-
 def display_available() -> bool:
     """Whether a desktop display is there to open a window on (X11 or Wayland)."""
     if sys.platform in ("win32", "darwin"):

@@ -72,7 +72,6 @@ class OfflineView:
             self.writer = VideoWriter(video, size, show.fps, audio, RATE)
         self.progress = Progress(total, "rendering") if progress else None
         self.count = 0
-        self.last: object = None
 
     def pace(self, t: float) -> bool:
         return True  # offline: no wall clock

@@ -74,7 +74,6 @@ class Renderer:
             Shader(shaders.FLAT_VERTEX, "vertex"), Shader(shaders.FLAT_FRAGMENT, "fragment")
         )
         self.stage = LitModel(stage_mesh(stage))
-        self.lions = lions
         self.groups: list[tuple[LitModel, NDArray[np.int_]]] = []
         for p, palette in enumerate(PALETTES[: max(1, min(lions, len(PALETTES)))]):
             members = np.arange(p, lions, len(PALETTES))
@@ -128,12 +127,9 @@ class Renderer:
             self._ribbon_cache = decals.paths(paths)
         return self._ribbon_cache
 
-    def draw(self, scene: SceneState, camera: Camera, width: int, height: int) -> None:
-        """Draw ``scene`` into the bound framebuffer's ``width x height`` viewport."""
-        self.submit(self.prepare(scene), camera, width, height)
-
     def submit(self, data: Prepared, camera: Camera, width: int, height: int) -> None:
-        """The GL side of ``draw``: upload and draw what ``prepare`` computed."""
+        """Upload and draw what ``prepare`` computed into the bound framebuffer's
+        ``width x height`` viewport."""
         self.bones.upload(data.bones)
         gl.glViewport(0, 0, width, height)
         gl.glClearColor(*SKY, 1.0)

@@ -11,16 +11,14 @@ amplitude in -1..1, velocity 0..1. A mixed track has shape ``(S, 2)`` (left, rig
 - ``mix``: the sounds rendered (``show.sounds``), panned a little apart and summed with
   sample-exact onsets, then a look-ahead peak limiter keeps the track within
   ``LIMIT`` (it never clips).
-- ``write_wav``: 16-bit PCM WAV.
+- ``pcm16``: 16-bit PCM samples for a sound device.
 """
 
 from __future__ import annotations
 
 import math
-import wave
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -226,17 +224,8 @@ def _limit_planar(planar: NDArray[np.float32], ceiling: float) -> None:
     np.clip(planar, -ceiling, ceiling, out=planar)
 
 
-def write_wav(path: Path, samples: NDArray[np.float32], rate: int) -> None:
-    """Write ``samples`` (``(S,)`` mono or ``(S, C)``, -1..1, clipped beyond) as a 16-bit
-    PCM WAV file at ``rate`` Hz."""
+def pcm16(samples: NDArray[np.float32]) -> NDArray[np.int16]:
+    """``samples`` (-1..1, clipped beyond) as little-endian 16-bit PCM of the same shape
+    (what a sound device plays)."""
     data = np.asarray(samples, dtype=np.float32)
-    if data.ndim == 1:
-        data = data[:, None]
-    if data.ndim != 2 or data.shape[1] < 1:
-        raise ValueError(f"samples must be (S,) or (S, C), not {data.shape}")
-    pcm = np.round(np.clip(data, -1.0, 1.0) * 32767.0).astype("<i2")
-    with wave.open(str(path), "wb") as out:
-        out.setnchannels(data.shape[1])
-        out.setsampwidth(2)
-        out.setframerate(rate)
-        out.writeframes(pcm.tobytes())
+    return np.round(np.clip(data, -1.0, 1.0) * 32767.0).astype("<i2")

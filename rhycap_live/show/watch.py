@@ -74,14 +74,13 @@ class Watch:
 
     Args:
         director: the run's director (read: its body, its queued commands for the lane).
-        conductor: the run's conductor (read: tempo, grid, messages), if it has one.
+        conductor: the run's conductor (read: tempo, grid, messages).
         ports: a function giving each MIDI port's ``(name, state)`` (live only).
     """
 
     director: Director
-    conductor: Conductor | None = None
+    conductor: Conductor
     ports: Callable[[], Sequence[tuple[str, str]]] = lambda: ()
-    fallback_bpm: float = 100.0
     t: float = 0.0
     frame: Frame | None = None
     goals: dict[int, tuple[float, float]] = field(default_factory=dict)
@@ -90,6 +89,7 @@ class Watch:
     actions: deque[ActionRecord] = field(default_factory=lambda: deque(maxlen=256))
     messages: deque[tuple[float, str]] = field(default_factory=lambda: deque(maxlen=MESSAGES))
     current: dict[tuple[int, str], ActionRecord] = field(default_factory=dict)
+    _messages_read: int = 0
 
     def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         """Take the frame the director just made and the hits that came before it."""
@@ -105,15 +105,11 @@ class Watch:
                 self.paths[plan.lion] = np.asarray(plan.path, np.float64)
         for action in frame.actions:
             self.actions.append(action)
-        for action in self.actions:
-            if action.t_start <= frame.t and action.dancer % 2 == 0:
-                key = (action.dancer // 2, action.kind)
-                if key not in self.current or self.current[key].t_start <= action.t_start:
-                    self.current[key] = action
-        if self.conductor is not None:
-            for message in self.conductor.messages:
-                self.say(frame.t, message)
-            self.conductor.messages.clear()
+            if action.dancer % 2 == 0:  # what the lion does is what its head dancer does
+                self.current[(action.dancer // 2, action.kind)] = action
+        for message in self.conductor.messages[self._messages_read :]:
+            self.say(frame.t, message)
+        self._messages_read = len(self.conductor.messages)
 
     def say(self, t: float, text: str) -> None:
         """Show ``text`` on screen for a while (a refusal, a file error, a port event)."""
@@ -123,10 +119,6 @@ class Watch:
     def shown_messages(self) -> list[str]:
         """The messages still on screen at the current time, oldest first."""
         return [m for t, m in self.messages if self.t - t < MESSAGE_SECONDS]
-
-    def arrived(self, lion: int) -> bool:
-        """Whether lion ``lion`` stands at its goal (its path is spent or it has none)."""
-        return lion not in self.paths
 
     def names(self, lion: int) -> tuple[str, str]:
         """The stance and gesture lion ``lion`` is doing now (or last did)."""
@@ -139,28 +131,21 @@ class Watch:
     # -- the HUD's numbers ---------------------------------------------------------------
 
     def status(self) -> Status:
-        t = self.t
-        c = self.conductor
-        if c is None:
-            bpm = self.fallback_bpm
-            return Status(bpm, "play", int(t / sixteenth_seconds(bpm) + 1e-9), "none")
+        t, c = self.t, self.conductor
         line, line_t = c.grid.nearest_line(t)
         if line_t > t + 1e-9:  # the beat shown is the last line passed, not the next one
             line -= 1
-        clock = c.clock.status(t)
-        return Status(c.bpm(t), c.tempo_source, line, clock, tuple(self.ports()))
+        return Status(c.bpm(t), c.tempo_source, line, c.clock.status(t), tuple(self.ports()))
 
     def line_time(self, line: int) -> float:
         """When sixteenth line ``line`` falls, seconds (on the conductor's grid)."""
         c = self.conductor
-        if c is None:
-            return line * self.sixteenth()
         time = c.clock.line_time(line) if c.clock.running else None
         return c.free.line_time(line) if time is None else time
 
     def sixteenth(self) -> float:
         """The length of a sixteenth now, seconds."""
-        return sixteenth_seconds(self.status().tempo_bpm)
+        return sixteenth_seconds(self.conductor.bpm(self.t))
 
     def lane(self, lion: int = 0) -> list[LaneItem]:
         """What the lane shows for ``lion``: hits and actions within ``LANE_BEHIND`` columns

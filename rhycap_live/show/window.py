@@ -109,6 +109,7 @@ class ShowWindow:
         self.target = OffscreenTarget(*fb)
         self.bindings = key_bindings()
         self.closed = False
+        self._deleted = False
         self._last_draw = -math.inf
         self._press: tuple[float, float] | None = None
         self._dragged = False
@@ -164,7 +165,7 @@ class ShowWindow:
         return image
 
     def close(self, failed: bool = False) -> None:
-        if not getattr(self, "_deleted", False):
+        if not self._deleted:
             self._deleted = True
             self.view.delete()
             self.target.delete()

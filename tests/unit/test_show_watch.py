@@ -72,3 +72,15 @@ def test_messages_stay_a_while_and_repeat_once() -> None:
 def test_action_names() -> None:
     assert action_name("stance", "3134") == "cat stance"
     assert action_name("gesture", "4124") == "shake"
+
+
+def test_the_conductors_messages_are_read_not_taken() -> None:
+    """The terminal and the window both read the conductor's messages: the watch keeps its
+    own place and leaves them for the other reader."""
+    watch = watched(0.1)
+    watch.conductor.messages.append("phrase plays/x.toml: not found")
+    frame = watch.director.advance(0.2)
+    watch.observe(frame, [])
+    watch.observe(watch.director.advance(0.25), [])
+    assert watch.shown_messages() == ["phrase plays/x.toml: not found"]
+    assert watch.conductor.messages == ["phrase plays/x.toml: not found"]

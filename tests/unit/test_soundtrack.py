@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import itertools
 import math
-import wave
 from pathlib import Path
 
 import numpy as np
@@ -27,9 +26,9 @@ from rhycap_live.show.soundtrack import (
     hit_sounds,
     limit,
     mix,
+    pcm16,
     play_sounds,
     samples_for,
-    write_wav,
 )
 
 PLAYS = Path(__file__).resolve().parents[2] / "plays"
@@ -283,19 +282,13 @@ def test_unknown_instruments_are_refused() -> None:
         mix([Sound(0.0, "tuba", 1.0, 0.1)], 1.0, RATE)
 
 
-# -- WAV -----------------------------------------------------------------------------------
+# -- PCM -----------------------------------------------------------------------------------
 
 
-def test_write_wav_is_16_bit_pcm(tmp_path: Path) -> None:
+def test_pcm16_rounds_and_clips_to_16_bits() -> None:
     samples = np.array([[0.0, 0.5], [-0.5, 1.0], [1.5, -2.0], [0.25, -0.25]], dtype=np.float32)
-    path = tmp_path / "x.wav"
-    write_wav(path, samples, 44100)
-    with wave.open(str(path), "rb") as wav:
-        assert (wav.getnchannels(), wav.getsampwidth(), wav.getframerate()) == (2, 2, 44100)
-        assert wav.getnframes() == 4
-        data = np.frombuffer(wav.readframes(4), dtype="<i2").reshape(4, 2)
+    data = pcm16(samples)
+    assert data.dtype == np.dtype("<i2") and data.shape == (4, 2)
     expected = [[0, 16384], [-16384, 32767], [32767, -32767], [8192, -8192]]
     np.testing.assert_array_equal(data, expected)
-    write_wav(tmp_path / "mono.wav", samples[:, 0], RATE)
-    with wave.open(str(tmp_path / "mono.wav"), "rb") as wav:
-        assert wav.getnchannels() == 1 and wav.getnframes() == 4
+    np.testing.assert_array_equal(pcm16(samples[:, 0]), [0, -16384, 32767, 8192])
