@@ -10,6 +10,7 @@ import argparse
 import math
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import NoReturn
 
@@ -266,7 +267,36 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+@dataclass(frozen=True)
+class ViewRequest:
+    """How a run asked to be seen: headless, in the window, or rendered offline."""
+
+    command: str
+    headless: bool = False
+    frames: Path | None = None
+    video: Path | None = None
+    size: tuple[int, int] = (1280, 720)
+    camera: str | None = None
+    hud: bool = True
+    fullscreen: bool = False
+
+    @classmethod
+    def of(cls, args: argparse.Namespace) -> ViewRequest:
+        return cls(args.command, args.headless, args.frames, args.video, args.size,
+                   args.camera, not args.no_hud, args.fullscreen)  # fmt: skip
+
+    @property
+    def offline(self) -> bool:
+        return self.frames is not None or self.video is not None
+
+    @property
+    def window(self) -> bool:
+        return not self.headless and not self.offline
+
+
 def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """The run's options; in the window without ``--seconds`` a run goes on until the
+    window is closed."""
     from .app import RunOptions
     from .formats.stage import load_stage
 
@@ -278,6 +308,7 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         export=args.export,
         stage=None if args.stage is None else load_stage(args.stage),
         goal=args.goal,
+        until_closed=ViewRequest.of(args).window,
     )
 
 
@@ -297,19 +328,19 @@ def _check_outputs(args: argparse.Namespace) -> None:
         raise ArgumentError("--video", "", f"{video}: give an .mp4 file name")
 
 
-def _view(args: argparse.Namespace, live: bool = False):  # type: ignore[no-untyped-def]
+def _view(request: ViewRequest, live: bool = False):  # type: ignore[no-untyped-def]
     """The view a run asked for: an offline render, a window, or None (headless)."""
     from .show.gl_setup import display_available, use_headless
 
-    offline = args.frames is not None or args.video is not None
-    if offline and live:
+    args = request
+    if args.offline and live:
         raise ArgumentError(
             "--video",
             "",
             "live shows are not rendered offline: --record "
             "the session, then replay it with --video",
         )
-    if offline:
+    if args.offline:
         use_headless(True)
         _check_gl("--video" if args.video is not None else "--frames")
         from .show.offline import OfflineView
@@ -320,7 +351,7 @@ def _view(args: argparse.Namespace, live: bool = False):  # type: ignore[no-unty
                 args.size,
                 args.frames,
                 args.video,
-                hud=not args.no_hud,
+                hud=args.hud,
                 camera=args.camera or "follow",
             )
 
@@ -346,14 +377,6 @@ def _view(args: argparse.Namespace, live: bool = False):  # type: ignore[no-unty
     return window_view
 
 
-def _windowed(options, args: argparse.Namespace):  # type: ignore[no-untyped-def]
-    """In the window without ``--seconds`` a run goes on until the window is closed."""
-    from dataclasses import replace
-
-    in_window = not args.headless and args.frames is None and args.video is None
-    return replace(options, until_closed=in_window)
-
-
 def _check_gl(flag: str) -> None:
     """Fail with one line when headless OpenGL cannot start (no EGL, no Mesa)."""
     from .show.gl_setup import INSTALL_HINT, headless_gl_problem
@@ -365,7 +388,7 @@ def _check_gl(flag: str) -> None:
         )
 
 
-def _report(summary, args: argparse.Namespace | None = None) -> None:  # type: ignore[no-untyped-def]
+def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[no-untyped-def]
     print(f"played {summary.seconds:.2f} s: {summary.frames} frames, {summary.actions} actions")
     if summary.clamped_frames:
         print(f"note: {summary.clamped_frames} frames had a limb target out of reach (clamped)")
@@ -377,10 +400,10 @@ def _report(summary, args: argparse.Namespace | None = None) -> None:  # type: i
         print(f"glb: {summary.glb}")
     for refusal in summary.refusals:
         print(f"planner: {refusal}")
-    if args is not None and getattr(args, "frames", None) is not None:
-        print(f"frames: {args.frames}/frame_*.png")
-    if args is not None and getattr(args, "video", None) is not None:
-        print(f"video: {args.video}")
+    if view is not None and view.frames is not None:
+        print(f"frames: {view.frames}/frame_*.png")
+    if view is not None and view.video is not None:
+        print(f"video: {view.video}")
 
 
 def cmd_play(args: argparse.Namespace) -> int:
@@ -388,8 +411,8 @@ def cmd_play(args: argparse.Namespace) -> int:
 
     _check_outputs(args)
     plays = load_plays(args.files)
-    view = _view(args)
-    _report(run_plays(plays, _windowed(_options(args), args), view), args)
+    request = ViewRequest.of(args)
+    _report(run_plays(plays, _options(args), _view(request)), request)
     return 0
 
 
@@ -401,10 +424,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
     _check_outputs(args)
     recording = load_midi(args.file)
     mapping = default_mapping() if args.mapping is None else load_mapping(args.mapping)
-    view = _view(args)
-    summary = replay(recording, mapping, _windowed(_options(args), args), view)
+    request = ViewRequest.of(args)
+    summary = replay(recording, mapping, _options(args), _view(request))
     print(f"replayed {args.file}: {summary.hits} hits")
-    _report(summary, args)
+    _report(summary, request)
     return 0
 
 
@@ -431,13 +454,14 @@ def cmd_live(args: argparse.Namespace) -> int:
         raise ArgumentError(
             "live", "", "give --port NAME or --virtual NAME (see rhycap-live ports)"
         )
-    view = _view(args, live=True)
+    request = ViewRequest.of(args)
+    view = _view(request, live=True)
     live = LiveOptions(
         tuple(args.port), tuple(args.virtual), args.midi_api, args.record, args.drums_out
     )
     summary = run_live(mapping, play, _options(args), live, view)
     print(f"live: {summary.hits} hits, {summary.actions} actions in {summary.seconds:.1f} s")
-    _report(summary, args)
+    _report(summary, request)
     return 0
 
 
@@ -490,8 +514,6 @@ def cmd_recover(args: argparse.Namespace) -> int:
 def cmd_demo(args: argparse.Namespace) -> int:
     """Replay the bundled drum session on the bundled stage: in the window where there is a
     display, else rendered to a short video (with its drum sound) whose path is printed."""
-    from dataclasses import replace
-
     from .app import RunOptions, replay
     from .formats.mapping import default_mapping
     from .formats.smf import load_midi
@@ -513,19 +535,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
         trace=out / "demo.jsonl",
         export=out / "demo.glb",
         stage=load_stage(stage_path),
+        until_closed=windowed,
     )
-    view_args = argparse.Namespace(
-        command="demo", frames=None, video=None if windowed else out / "demo.mp4",
-        headless=False, size=args.size, camera=None, no_hud=False, fullscreen=False,
-        seconds=seconds,
-    )  # fmt: skip
-    where = "in the window" if windowed else f"to {view_args.video} (no display here)"
+    request = ViewRequest("demo", video=None if windowed else out / "demo.mp4", size=args.size)
+    where = "in the window" if windowed else f"to {request.video} (no display here)"
     print(f"demo: replaying {session.name} on the stage {stage_path.name} {where}")
-    view = _view(view_args)
-    options = replace(options, until_closed=windowed)
-    summary = replay(load_midi(session), default_mapping(), options, view)
+    summary = replay(load_midi(session), default_mapping(), options, _view(request))
     print(f"replayed {summary.hits} hits")
-    _report(summary, view_args)
+    _report(summary, request)
     return 0
 
 
