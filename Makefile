@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test system apt lint typecheck unit integration bench clean
+.PHONY: demo demo-system test system apt lint typecheck unit integration bench clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -14,33 +14,31 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-demo: apt $(STAMP)
+demo: demo-system $(STAMP)
 	$(BIN)/rhycap-live demo
 
-# Debian packages the tests need, where root: a JACK server (real virtual MIDI ports), Mesa's
-# EGL and llvmpipe (headless OpenGL) and Node.js (Khronos's glTF validator).
-APT_PACKAGES := jackd2 libegl1 libgl1 libgl1-mesa-dri fontconfig libfreetype6 fonts-dejavu-core nodejs npm
+# System parts (tools/system-parts.sh says what each is, per Debian package): each is installed
+# only where its command or library is missing, and one that cannot be installed never stops the
+# run (the tests that need it skip and say why). The demo needs headless OpenGL and the HUD's font
+# only; the tests also need a JACK server and Node.js with npm.
+DEMO_PARTS := gl fonts
+TEST_PARTS := jack gl fonts node
 # The glTF validator (npm), installed into the checkout.
 VALIDATOR := .cache/node/node_modules/gltf-validator
 
+demo-system:
+	@sh tools/system-parts.sh $(DEMO_PARTS)
+
 system: apt $(VALIDATOR)
+
+apt:
+	@sh tools/system-parts.sh $(TEST_PARTS)
 
 $(VALIDATOR): | apt
 	@if command -v npm >/dev/null 2>&1; then \
 	  npm install --silent --no-audit --no-fund --prefix .cache/node gltf-validator@2.0.0-dev.3.10 >/dev/null || \
 	  echo "note: npm could not install gltf-validator: the glTF validation test will skip"; \
 	else echo "note: no npm: the glTF validation test will skip"; fi
-
-apt:
-	@if command -v jackd >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 && \
-	  ldconfig -p | grep -q libEGL.so.1 && ls /usr/lib/*/dri/swrast_dri.so >/dev/null 2>&1 && \
-	  fc-list 2>/dev/null | grep -q DejaVuSans; then :; \
-	elif [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	  export DEBIAN_FRONTEND=noninteractive; \
-	  apt-get install -y -q --no-install-recommends $(APT_PACKAGES) >/dev/null 2>&1 || \
-	  { apt-get update -q >/dev/null && apt-get install -y -q --no-install-recommends $(APT_PACKAGES); }; \
-	else echo "note: no root to install system parts (apt-get install $(APT_PACKAGES)):" \
-	  "the tests that need a missing one will skip"; fi
 
 lint: $(STAMP)
 	$(BIN)/ruff check rhycap_live tests
