@@ -32,7 +32,7 @@ from .core.navigation import Navigator
 from .core.planner import Planner
 from .core.script import Play
 from .core.stage import Stage
-from .formats import bvh, gltf, trace
+from .formats import bundled, bvh, gltf, trace
 from .formats.errors import UserInputError
 from .formats.play import load_play
 from .formats.smf import Recording
@@ -273,16 +273,13 @@ def replay(
 def load_phrases(mapping: Mapping) -> dict[str, Play | str]:
     """The plays a mapping's ``phrase`` pads name, loaded now (so a hit never reads a
     file mid-show); a file that cannot be loaded maps to its one-line error, which the
-    show reports when the pad is hit. Relative paths: from the working folder, else from
-    the checkout the package lives in."""
+    show reports when the pad is hit. A file is found as ``play`` finds it: from the working
+    folder, else among the bundled plays (``plays/lion_awakes.toml`` or ``lion_awakes``)."""
     files = {b.file for b in mapping.bindings() if b.command == "phrase" and b.file}
     out: dict[str, Play | str] = {}
     for name in sorted(files):
-        path = Path(name)
-        if not path.is_absolute() and not path.exists():
-            path = Path(__file__).resolve().parent.parent / name
         try:
-            out[name] = load_play(path)
+            out[name] = load_play(bundled.resolve(bundled.PLAY, name))
         except UserInputError as err:
             out[name] = str(err)
     return out

@@ -19,9 +19,7 @@ from .core.commands import PlaySettings
 from .formats.errors import ArgumentError, UserInputError
 
 PROG = "rhycap-live"
-REPO = Path(__file__).resolve().parent.parent
-DEMO_SESSION = "courtyard_jam.mid"
-DEMO_STAGE = "courtyard.toml"
+DEMO_SESSION, DEMO_STAGE = "courtyard_jam", "courtyard"  # bundled names
 #: The demo's video where there is no display: this much of the session, at this rate.
 DEMO_SECONDS, DEMO_FPS = 16.0, 30.0
 
@@ -149,7 +147,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         "--stage",
         type=Path,
         metavar="STAGE.toml",
-        help="the stage: bounds, obstacles, lions and their goals",
+        help="the stage: bounds, obstacles, lions and their goals (a file or a bundled "
+        "name such as courtyard)",
     )
     p.add_argument(
         "--goal",
@@ -165,16 +164,28 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     play = sub.add_parser("play", help="play one or more play scripts (plays/*.toml)")
-    play.add_argument("files", nargs="+", type=Path, metavar="FILE", help="play scripts, in order")
+    play.add_argument(
+        "files",
+        nargs="+",
+        type=Path,
+        metavar="FILE",
+        help="play scripts, in order: files or bundled names (sneaking_lion)",
+    )
     _add_run_options(play)
 
     replay = sub.add_parser("replay", help="replay a recorded MIDI session (.mid)")
-    replay.add_argument("file", type=Path, metavar="FILE.mid", help="a Standard MIDI File")
+    replay.add_argument(
+        "file",
+        type=Path,
+        metavar="FILE.mid",
+        help="a Standard MIDI File, or a bundled session's name (courtyard_jam)",
+    )
     replay.add_argument(
         "--mapping",
         type=Path,
         metavar="FILE.toml",
-        help="notes and CCs -> commands (default: mappings/general_midi.toml)",
+        help="notes and CCs -> commands: a file or a bundled name such as roland_td17 "
+        "(default: general_midi)",
     )
     _add_run_options(replay)
 
@@ -200,9 +211,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--mapping",
         type=Path,
         metavar="FILE.toml",
-        help="notes and CCs -> commands (default: mappings/general_midi.toml)",
+        help="notes and CCs -> commands: a file or a bundled name such as roland_td17 "
+        "(default: general_midi)",
     )
-    live.add_argument("--play", type=Path, metavar="FILE", help="a play to run under the pads")
+    live.add_argument(
+        "--play",
+        type=Path,
+        metavar="FILE",
+        help="a play to run under the pads (a file or a bundled name)",
+    )
     live.add_argument(
         "--drums-out",
         metavar="PORT",
@@ -298,6 +315,7 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     """The run's options; in the window without ``--seconds`` a run goes on until the
     window is closed."""
     from .app import RunOptions
+    from .formats.bundled import STAGE, resolve
     from .formats.stage import load_stage
 
     return RunOptions(
@@ -306,7 +324,7 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         seconds=args.seconds,
         trace=args.trace,
         export=args.export,
-        stage=None if args.stage is None else load_stage(args.stage),
+        stage=None if args.stage is None else load_stage(resolve(STAGE, args.stage)),
         goal=args.goal,
         until_closed=ViewRequest.of(args).window,
     )
@@ -408,9 +426,10 @@ def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[n
 
 def cmd_play(args: argparse.Namespace) -> int:
     from .app import load_plays, run_plays
+    from .formats.bundled import PLAY, resolve
 
     _check_outputs(args)
-    plays = load_plays(args.files)
+    plays = load_plays([resolve(PLAY, f) for f in args.files])
     request = ViewRequest.of(args)
     _report(run_plays(plays, _options(args), _view(request)), request)
     return 0
@@ -418,17 +437,25 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def cmd_replay(args: argparse.Namespace) -> int:
     from .app import replay
-    from .formats.mapping import default_mapping, load_mapping
+    from .formats.bundled import SESSION, resolve
     from .formats.smf import load_midi
 
     _check_outputs(args)
-    recording = load_midi(args.file)
-    mapping = default_mapping() if args.mapping is None else load_mapping(args.mapping)
+    recording = load_midi(resolve(SESSION, args.file))
+    mapping = _mapping(args.mapping)
     request = ViewRequest.of(args)
     summary = replay(recording, mapping, _options(args), _view(request))
     print(f"replayed {args.file}: {summary.hits} hits")
     _report(summary, request)
     return 0
+
+
+def _mapping(given: Path | None):  # type: ignore[no-untyped-def]
+    """The ``--mapping`` asked for (a file or a bundled name), else the default one."""
+    from .formats.bundled import MAPPING, resolve
+    from .formats.mapping import default_mapping, load_mapping
+
+    return default_mapping() if given is None else load_mapping(resolve(MAPPING, given))
 
 
 def cmd_ports(args: argparse.Namespace) -> int:
@@ -444,12 +471,12 @@ def cmd_ports(args: argparse.Namespace) -> int:
 
 def cmd_live(args: argparse.Namespace) -> int:
     from .app import load_plays
-    from .formats.mapping import default_mapping, load_mapping
+    from .formats.bundled import PLAY, resolve
     from .live.show import LiveOptions, run_live
 
     _check_outputs(args)
-    mapping = default_mapping() if args.mapping is None else load_mapping(args.mapping)
-    play = load_plays([args.play])[0] if args.play is not None else None
+    mapping = _mapping(args.mapping)
+    play = load_plays([resolve(PLAY, args.play)])[0] if args.play is not None else None
     if not args.port and not args.virtual:
         raise ArgumentError(
             "live", "", "give --port NAME or --virtual NAME (see rhycap-live ports)"
@@ -515,16 +542,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
     """Replay the bundled drum session on the bundled stage: in the window where there is a
     display, else rendered to a short video (with its drum sound) whose path is printed."""
     from .app import RunOptions, replay
+    from .formats.bundled import SESSION, STAGE, bundled_file
     from .formats.mapping import default_mapping
     from .formats.smf import load_midi
     from .formats.stage import load_stage
     from .show.gl_setup import display_available
 
-    session = REPO / "sessions" / DEMO_SESSION
-    stage_path = REPO / "plays" / "stages" / DEMO_STAGE
-    missing = [p for p in (session, stage_path) if not p.exists()]
-    if missing:
-        raise ArgumentError(str(missing[0]), "", "bundled file not found (run from a checkout)")
+    session = bundled_file(SESSION, DEMO_SESSION)
+    stage_path = bundled_file(STAGE, DEMO_STAGE)
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     windowed = not args.video_only and display_available()

@@ -33,8 +33,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-import rhycap_live
-
 from ..core import ik
 from ..core.body import LIMBS, Body, adult
 from ..core.commands import PlaySettings, script_commands
@@ -42,6 +40,7 @@ from ..core.director import Director, default_starts
 from ..core.pose_solver import limb_chains
 from ..core.rotations import axis_angle, euler_zxy
 from ..core.script import Play
+from ..formats import bundled
 from ..formats.play import load_play
 from .report import banner, machine, parse, write_json
 
@@ -76,12 +75,12 @@ _INSTALL_HINT = "pip install rhycap_live[bench]"
 
 
 def plays_dir() -> Path:
-    """The bundled ``plays/`` directory (next to the package in a source checkout)."""
-    path = Path(rhycap_live.__file__).resolve().parent.parent / "plays"
-    if not path.is_dir():
+    """The bundled ``plays/`` directory (in the installed package, or the source tree)."""
+    path = bundled.folder(bundled.PLAY)
+    if path is None or not path.is_dir():
         raise FileNotFoundError(
-            f"the bundled plays are not at {path}: the engine benchmark needs a source "
-            "checkout of rhycap_live (its plays/ directory sits next to the package)"
+            f"the bundled plays are missing ({path}): the engine benchmark needs the plays/ "
+            "folder that comes with rhycap_live; reinstall it from the source tree"
         )
     return path
 

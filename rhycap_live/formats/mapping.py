@@ -42,7 +42,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import rhycap_live
 from rhycap_live.core.mapping import (
     BUILTIN_CURVES,
     DEFAULT_CURVE,
@@ -57,7 +56,7 @@ from rhycap_live.core.mapping import (
     parse_command,
 )
 from rhycap_live.core.script import BEAT_TRACKS
-from rhycap_live.formats import play
+from rhycap_live.formats import bundled, play
 from rhycap_live.formats.errors import MappingError, PlayError
 
 __all__ = [
@@ -71,8 +70,8 @@ __all__ = [
     "shipped_mappings",
 ]
 
-# The shipped mappings live beside the package (a source checkout or an editable install).
-MAPPINGS_DIR = Path(rhycap_live.__file__).resolve().parent.parent / "mappings"
+#: The shipped mappings' folder (None when missing); rhycap_live.formats.bundled owns where.
+MAPPINGS_DIR = bundled.folder(bundled.MAPPING)
 DEFAULT_MAPPING = "general_midi"
 
 TOP_KEYS = ("name", "reference", "curve", "curves", "notes", "controls", "route", "drums_out")
@@ -111,25 +110,12 @@ def default_mapping() -> Mapping:
 
 def shipped_mappings() -> tuple[str, ...]:
     """The names (file stems) of the shipped mappings, sorted; () if the folder is gone."""
-    if not MAPPINGS_DIR.is_dir():
-        return ()
-    return tuple(sorted(p.stem for p in MAPPINGS_DIR.glob("*.toml")))
+    return bundled.bundled_names(bundled.MAPPING)
 
 
 def shipped_mapping(name: str) -> Path:
     """The file of the shipped mapping ``name`` (a file stem such as ``roland_td17``)."""
-    path = MAPPINGS_DIR / f"{name}.toml"
-    if path.is_file():
-        return path
-    known = ", ".join(shipped_mappings())
-    if known:
-        reason = f"no shipped mapping {name!r} (shipped: {known})"
-    else:
-        reason = (
-            f"the shipped mappings are missing ({MAPPINGS_DIR} holds none); they come with a"
-            " source checkout of rhycap_live -- give a mapping file instead"
-        )
-    raise MappingError(str(path), "", reason)
+    return bundled.bundled_file(bundled.MAPPING, name)
 
 
 def mapping_from_table(table: MappingABC[str, Any], source: str) -> Mapping:

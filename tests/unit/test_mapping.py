@@ -30,6 +30,7 @@ from rhycap_live.core.mapping import (
     velocity_exaggeration,
 )
 from rhycap_live.core.script import BEAT_TRACKS
+from rhycap_live.formats import bundled
 from rhycap_live.formats import mapping as mapping_format
 from rhycap_live.formats.errors import MappingError, UserInputError
 from rhycap_live.formats.mapping import (
@@ -154,11 +155,11 @@ def test_yamaha_binds_old_and_new_kick_and_snare_notes() -> None:
 def test_missing_default_mapping_is_a_clear_mapping_error(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(mapping_format, "MAPPINGS_DIR", tmp_path / "gone")
+    monkeypatch.setattr(bundled, "root", lambda: None)
     with pytest.raises(MappingError) as info:
         default_mapping()
-    assert info.value.file.endswith("general_midi.toml")
-    assert "shipped mappings are missing" in info.value.reason
+    assert info.value.file == "general_midi"
+    assert "the bundled mappings are missing" in info.value.reason
     assert shipped_mappings() == ()
 
 
