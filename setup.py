@@ -9,6 +9,7 @@ into the source tree; an editable install reads the top-level folders.
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 from setuptools import setup
@@ -32,6 +33,8 @@ class BuildPyWithBundled(build_py):
         super().run()
         if self.editable_mode:
             return
+        # start empty: a file deleted from the source must not live on in a reused build/
+        self.execute(shutil.rmtree, (str(Path(self.build_lib, DATA_DIR)), True), "clear bundled/")
         for folder, patterns in BUNDLED.items():
             sources = sorted({p for pattern in patterns for p in (HERE / folder).glob(pattern)})
             if not any(p.suffix in (".toml", ".mid") for p in sources):
