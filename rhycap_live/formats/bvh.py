@@ -35,16 +35,17 @@ Every joint without children (head, wrists, ankles) ends in an ``End Site``: the
 Units: ``OFFSET`` values and the root position are in centimetres (the body is in metres);
 rotations in degrees; y up, as in the core.
 
-Channels (40 per frame, one per degree of freedom of the body):
-
-- root ``pelvis``: ``6 Xposition Yposition Zposition Zrotation Xrotation Yrotation``;
-- ball joints (chest, head, shoulders, wrists, hips, ankles): ``3 Zrotation Xrotation
-  Yrotation``;
-- hinge joints (elbows, knees; ``DOF == 1``): ``1 Xrotation``, the signed angle about
-  local +x. The hinge axes of :data:`~rhycap_live.core.body.LIMBS` are -x for elbows and +x
-  for knees, so a flexed elbow has a negative and a flexed knee a positive ``Xrotation``.
-  The angle is read as ``atan2(R[2,1], R[1,1])``, i.e. a hinge matrix is projected onto a
-  rotation about x.
+Channels (48 per frame): the root ``pelvis`` has ``6 Xposition Yposition Zposition Zrotation
+Xrotation Yrotation``, every other joint ``3 Zrotation Xrotation Yrotation``, because DCC
+importers (Blender's among them) build each joint's Euler order from its three rotation
+channels and refuse a joint with fewer. The body still has 40 degrees of freedom
+(:data:`rhycap_live.core.body.DOF`); the 8 extra channels are the Z and Y rotations of the
+hinge joints (elbows and knees, ``DOF == 1``), always ``0.000000``. A hinge's ``Xrotation`` is
+its signed angle about local +x. The hinge axes of :data:`~rhycap_live.core.body.LIMBS` are -x
+for elbows and +x for knees, so a flexed elbow has a negative and a flexed knee a positive
+``Xrotation``. The angle is read as ``atan2(R[2,1], R[1,1])``, i.e. a hinge matrix is
+projected onto a rotation about x (and kept whole: a 150 degree knee stays 150 degrees, where
+a ZXY decomposition would fold it into ``X <= 90``).
 
 Euler order ZXY means a joint's local rotation is ``R = Rz @ Rx @ Ry`` (the channels are
 listed in the order the rotations are multiplied; see
@@ -68,8 +69,7 @@ from ..core.rotations import to_euler_zxy
 Array = NDArray[np.float64]
 
 _ROOT_CHANNELS = "6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"
-_BALL_CHANNELS = "3 Zrotation Xrotation Yrotation"
-_HINGE_CHANNELS = "1 Xrotation"
+_JOINT_CHANNELS = "3 Zrotation Xrotation Yrotation"
 _CM = 100.0
 _NUM = "%.6f"
 
@@ -111,11 +111,7 @@ def _end_site(body: Body, joint: int) -> Array:
 
 
 def _channels(joint: int) -> str:
-    if PARENTS[joint] < 0:
-        return _ROOT_CHANNELS
-    if DOF[joint] == 1:
-        return _HINGE_CHANNELS
-    return _BALL_CHANNELS
+    return _ROOT_CHANNELS if PARENTS[joint] < 0 else _JOINT_CHANNELS
 
 
 def _hierarchy(body: Body) -> list[str]:
@@ -165,15 +161,16 @@ def _check(body: Body, root: Array, local: Array, fps: float) -> tuple[Array, Ar
 
 
 def _motion_values(root: Array, local: Array) -> Array:
-    """``(F, 40)`` channel values in file order: centimetres and degrees."""
+    """``(F, 48)`` channel values in file order: centimetres and degrees."""
     columns: list[Array] = []
     for joint in ORDER:
         rot = local[:, joint]
         if PARENTS[joint] < 0:
             columns.append(root * _CM)
         if DOF[joint] == 1:
-            angle = np.arctan2(rot[:, 2, 1], rot[:, 1, 1])
-            columns.append(np.degrees(angle)[:, None])
+            angle = np.degrees(np.arctan2(rot[:, 2, 1], rot[:, 1, 1]))
+            zero = np.zeros_like(angle)
+            columns.append(np.stack([zero, angle, zero], axis=1))  # Z X Y
         else:
             columns.append(np.degrees(to_euler_zxy(rot)))
     return np.concatenate(columns, axis=1)

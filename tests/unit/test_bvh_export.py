@@ -16,6 +16,8 @@ from rhycap_live.formats.bvh import bvh_paths, format_bvh, write_bvh
 
 FPS = 60.0
 FRAMES = 12
+#: Channels per frame: the root's 6 and 3 rotations for each of the other 14 joints.
+CHANNELS = 6 + 3 * (len(JOINTS) - 1)
 
 
 def _random_motion(seed: int, frames: int = FRAMES) -> tuple[np.ndarray, np.ndarray]:
@@ -64,16 +66,23 @@ def test_round_trip_through_independent_parser(tmp_path: Path, seed: int) -> Non
             JOINTS[PARENTS[j]] if PARENTS[j] >= 0 else None
         )
         np.testing.assert_allclose(mocap.joint_offset(name), body.offsets[j] * 100.0, atol=1e-6)
-    assert sum(len(mocap.joint_channels(n)) for n in JOINTS) == 40
+    # every joint has three rotation channels (DCC tools need them), the root three more
+    assert sum(len(mocap.joint_channels(n)) for n in JOINTS) == CHANNELS
     assert mocap.joint_channels("pelvis") == [
         "Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation",
     ]  # fmt: skip
-    for j, name in enumerate(JOINTS[1:], start=1):
-        expected = ["Xrotation"] if DOF[j] == 1 else ["Zrotation", "Xrotation", "Yrotation"]
-        assert mocap.joint_channels(name) == expected
+    for name in JOINTS[1:]:
+        assert mocap.joint_channels(name) == ["Zrotation", "Xrotation", "Yrotation"]
     assert mocap.nframes == FRAMES
     assert len(mocap.frames) == FRAMES
-    assert all(len(frame) == 40 for frame in mocap.frames)
+    assert all(len(frame) == CHANNELS for frame in mocap.frames)
+    # the body's 40 degrees of freedom: the hinges turn about x only
+    assert sum(DOF) == 40
+    for j, name in enumerate(JOINTS):
+        if DOF[j] == 1:
+            for f in range(FRAMES):
+                z, y = mocap.frame_joint_channels(f, name, ["Zrotation", "Yrotation"])
+                assert z == 0.0 and y == 0.0, (name, f)
     assert mocap.frame_time == pytest.approx(1.0 / FPS, abs=1e-8)
 
     sites = {"head": body.head_top, "l_wrist": body.hand, "r_wrist": body.hand,
@@ -126,16 +135,33 @@ def test_hand_made_pose_hinge_signs() -> None:
     assert mocap.frame_joint_channel(0, "l_knee", "Xrotation") == pytest.approx(90.0, abs=1e-6)
     assert mocap.frame_joint_channel(0, "r_elbow", "Xrotation") == pytest.approx(-60.0, abs=1e-6)
     assert mocap.frame_joint_channel(0, "r_knee", "Xrotation") == 0.0
+    assert mocap.frame_joint_channels(0, "l_knee", ["Zrotation", "Yrotation"]) == [0.0, 0.0]
     assert mocap.frame_joint_channels(0, "pelvis", ["Xposition", "Yposition", "Zposition"]) == [
         0.0,
         90.0,
         0.0,
     ]
     assert "Frame Time: 0.03333333\n" in text
-    # l_knee in frame order: after pelvis 6, chest 3, head 3, both arms 7 + 7, l_hip 3.
+    # l_knee in frame order: after pelvis 6, chest 3, head 3, both arms 9 + 9, l_hip 3; its
+    # channels are Z X Y.
     frame = text.rstrip("\n").split("\n")[-1].split(" ")
-    assert len(frame) == 40
-    assert frame[6 + 3 + 3 + 7 + 7 + 3] == "90.000000"
+    assert len(frame) == CHANNELS
+    knee = 6 + 3 + 3 + 9 + 9 + 3
+    assert frame[knee : knee + 3] == ["0.000000", "90.000000", "0.000000"]
+
+
+def test_hinge_keeps_its_whole_angle() -> None:
+    """A knee flexed past 90 degrees is written as X = the angle, not folded by ZXY's range."""
+    body = adult()
+    root = np.array([[0.0, 0.9, 0.0]])
+    local = np.tile(np.eye(3), (1, len(JOINTS), 1, 1))
+    local[0, INDEX["r_knee"]] = Rotation.from_rotvec([np.radians(140.0), 0.0, 0.0]).as_matrix()
+    mocap = Bvh(format_bvh(body, root, local, 30.0))
+    assert mocap.frame_joint_channels(0, "r_knee", ["Zrotation", "Xrotation", "Yrotation"]) == [
+        0.0,
+        pytest.approx(140.0, abs=1e-6),
+        0.0,
+    ]
 
 
 def test_bvh_paths_naming() -> None:
