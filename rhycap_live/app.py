@@ -1,4 +1,4 @@
-"""Wiring: run the director from a source (play scripts for now) into sinks (trace, BVH).
+"""Wiring: run the director from a source (play scripts for now) into sinks (trace, BVH, glTF).
 
 Headless runs advance the director at a fixed step as fast as the CPU allows; frame ``k``
 is at ``t = k / fps``.
@@ -46,7 +46,8 @@ class RunOptions:
     fps: float = 60.0
     seconds: float | None = None
     trace: Path | None = None
-    export: Path | None = None
+    #: ``--export`` files in order: ``.glb`` the troupe as glTF, anything else a BVH stem.
+    exports: tuple[Path, ...] = ()
     stage: Stage | None = None
     goal: tuple[float, float] | None = None
     #: In a window without ``--seconds``: go on after the end until the window is closed
@@ -66,7 +67,7 @@ class RunSummary:
     refusals: list[str] = field(default_factory=list)
     trace: Path | None = None
     bvh: list[Path] = field(default_factory=list)
-    glb: Path | None = None
+    glb: list[Path] = field(default_factory=list)
 
 
 def frame_count(seconds: float, fps: float) -> int:
@@ -292,6 +293,46 @@ def _play_header(p: Play) -> dict[str, Any]:
     return {"title": p.title, "source": p.source, "tempo_bpm": p.tempo_bpm, "columns": p.columns}
 
 
+class Exports:
+    """The run's ``--export`` files: each format's frames are collected once however many
+    files ask for it (``observe`` each frame), and every file is written at the end."""
+
+    def __init__(self, paths: Sequence[Path], director: Director, fps: float) -> None:
+        self.director = director
+        self.fps = fps
+        self.glb = [p for p in paths if p.suffix.lower() == ".glb"]
+        self.bvh = [p for p in paths if p.suffix.lower() != ".glb"]
+        self.recorder = gltf.GltfRecorder(director.dancers) if self.glb else None
+        self.roots: list[NDArray[np.float64]] = []
+        self.locals: list[NDArray[np.float64]] = []
+
+    def observe(self, frame: Frame) -> None:
+        if self.recorder is not None:
+            self.recorder.add(frame.t, frame.poses)
+        if self.bvh:
+            self.roots.append(frame.poses.root)
+            self.locals.append(frame.poses.local)
+
+    def write(self, summary: RunSummary) -> None:
+        """Write every file (none when no frame ran) and list them in ``summary``."""
+        director = self.director
+        if self.recorder is not None and len(self.recorder):
+            animation = self.recorder.animation()
+            for path in self.glb:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                gltf.write_glb(path, director.body, director.dancers, animation)
+                summary.glb.append(path)
+        if self.roots:
+            root, local = np.stack(self.roots), np.stack(self.locals)
+            dancers = [(d.lion, d.role) for d in director.dancers]
+            for stem in self.bvh:
+                paths = bvh.bvh_paths(stem, dancers)
+                for d, path in zip(director.dancers, paths, strict=True):
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    bvh.write_bvh(path, director.body, root[:, d.id], local[:, d.id], self.fps)
+                summary.bvh += paths
+
+
 def run_frames(
     director: Director,
     stage: Stage | None,
@@ -312,10 +353,7 @@ def run_frames(
         pace = view.pace
     frames = None if seconds is None else frame_count(seconds, options.fps)
     summary = RunSummary()
-    roots: list[NDArray[np.float64]] = []
-    locals_: list[NDArray[np.float64]] = []
-    as_glb = options.export is not None and options.export.suffix.lower() == ".glb"
-    recorder = gltf.GltfRecorder(director.dancers) if as_glb else None
+    exports = Exports(options.exports, director, options.fps)
     header = {**header, "tail_distance": director.tail_distance}
     if stage is not None:
         header["stage"] = trace.stage_header(stage, director.body.radius)
@@ -356,21 +394,7 @@ def run_frames(
                 for action in frame.actions:
                     writer.write(trace.action_line(action))
                 writer.write(trace.frame_line(frame.t, frame.poses.positions, frame.facing))
-            if recorder is not None:
-                recorder.add(frame.t, frame.poses)
-            elif options.export is not None:
-                roots.append(frame.poses.root)
-                locals_.append(frame.poses.local)
+            exports.observe(frame)
     summary.trace = options.trace
-    if options.export is not None and recorder is not None and len(recorder):
-        options.export.parent.mkdir(parents=True, exist_ok=True)
-        gltf.write_glb(options.export, director.body, director.dancers, recorder.animation())
-        summary.glb = options.export
-    elif options.export is not None and roots:
-        root, local = np.stack(roots), np.stack(locals_)
-        paths = bvh.bvh_paths(options.export, [(d.lion, d.role) for d in director.dancers])
-        for d, path in zip(director.dancers, paths, strict=True):
-            path.parent.mkdir(parents=True, exist_ok=True)
-            bvh.write_bvh(path, director.body, root[:, d.id], local[:, d.id], options.fps)
-        summary.bvh = paths
+    exports.write(summary)
     return summary

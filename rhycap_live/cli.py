@@ -141,9 +141,11 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--export",
         type=Path,
+        action="append",
+        default=[],
         metavar="STEM.bvh|FILE.glb",
         help="write one BVH per dancer (STEM-<lion>-<role>.bvh), or with .glb the whole "
-        "troupe as glTF 2.0",
+        "troupe as glTF 2.0; repeatable (one run writes every export)",
     )
     p.add_argument(
         "--stage",
@@ -305,7 +307,7 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         fps=args.fps,
         seconds=args.seconds,
         trace=args.trace,
-        export=args.export,
+        exports=tuple(args.export),
         stage=None if args.stage is None else load_stage(args.stage),
         goal=args.goal,
         until_closed=ViewRequest.of(args).window,
@@ -315,11 +317,16 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
 def _check_outputs(args: argparse.Namespace) -> None:
     for flag, path in (
         ("--trace", args.trace),
-        ("--export", args.export),
+        *(("--export", p) for p in args.export),
         ("--video", getattr(args, "video", None)),
     ):
         if path is not None and path.exists() and path.is_dir():
             raise ArgumentError(flag, "", f"{path} is a folder, expected a file name")
+    # a BVH stem names the same files with or without its .bvh
+    stems = [p.with_suffix("") if p.suffix.lower() == ".bvh" else p for p in args.export]
+    twice = next((p for k, p in enumerate(args.export) if stems[k] in stems[:k]), None)
+    if twice is not None:
+        raise ArgumentError("--export", "", f"{twice} is exported twice")
     frames = getattr(args, "frames", None)
     if frames is not None and frames.exists() and not frames.is_dir():
         raise ArgumentError("--frames", "", f"{frames} is a file, expected a folder")
@@ -396,8 +403,8 @@ def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[n
         print(f"trace: {summary.trace}")
     for path in summary.bvh:
         print(f"bvh: {path}")
-    if summary.glb is not None:
-        print(f"glb: {summary.glb}")
+    for path in summary.glb:
+        print(f"glb: {path}")
     for refusal in summary.refusals:
         print(f"planner: {refusal}")
     if view is not None and view.frames is not None:
@@ -533,7 +540,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         fps=60.0 if windowed else DEMO_FPS,
         seconds=seconds,
         trace=out / "demo.jsonl",
-        export=out / "demo.glb",
+        exports=(out / "demo.glb",),
         stage=load_stage(stage_path),
         until_closed=windowed,
     )
