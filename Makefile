@@ -22,14 +22,20 @@ demo: demo-system $(STAMP)
 # run (the tests that need it skip and say why). The demo needs headless OpenGL and the HUD's font
 # only; the tests also need a JACK server and Node.js with npm.
 DEMO_PARTS := gl fonts
-TEST_PARTS := jack gl fonts node
+TEST_PARTS := jack gl fonts node blender
 # The glTF validator (npm), installed into the checkout.
 VALIDATOR := .cache/node/node_modules/gltf-validator
+# Blender as a Python module (bpy, for the Blender import test) in its own virtual
+# environment: bpy 4.5 runs on CPython 3.11 only and pins numpy < 2, which .venv's is not.
+BPY_VERSION := 4.5.17
+BPY         := bpy==$(BPY_VERSION)
+BPY_PYTHON  ?= python3.11
+BLENDER     := .cache/blender/.bpy-$(BPY_VERSION)
 
 demo-system:
 	@sh tools/system-parts.sh $(DEMO_PARTS)
 
-system: apt $(VALIDATOR)
+system: apt $(VALIDATOR) $(BLENDER)
 
 apt:
 	@sh tools/system-parts.sh $(TEST_PARTS)
@@ -39,6 +45,14 @@ $(VALIDATOR): | apt
 	  npm install --silent --no-audit --no-fund --prefix .cache/node gltf-validator@2.0.0-dev.3.10 >/dev/null || \
 	  echo "note: npm could not install gltf-validator: the glTF validation test will skip"; \
 	else echo "note: no npm: the glTF validation test will skip"; fi
+
+$(BLENDER): | apt
+	@if command -v $(BPY_PYTHON) >/dev/null 2>&1; then \
+	  { $(BPY_PYTHON) -m venv .cache/blender && \
+	    .cache/blender/bin/python -m pip install --quiet --disable-pip-version-check $(BPY) && \
+	    touch $@; } || \
+	  echo "note: pip could not install $(BPY) into .cache/blender: the Blender import test will skip"; \
+	else echo "note: no $(BPY_PYTHON) for $(BPY): the Blender import test will skip"; fi
 
 lint: $(STAMP)
 	$(BIN)/ruff check rhycap_live tests

@@ -13,6 +13,7 @@
 #         fonts  the HUD's font                                           Debian: fontconfig libfreetype6 fonts-dejavu-core
 #         node   Node.js and npm for Khronos's glTF validator             Debian: nodejs npm (npm only without an npm command)
 #         osc    liblo's oscdump and oscsend                              Debian: liblo-tools
+#         blender the X11 and GL libraries Blender's bpy module loads       Debian: libx11-6 libxrender1 libxfixes3 libxi6 libxkbcommon0 libsm6 libxt6 libgl1 libopengl0
 set -u
 
 present() {
@@ -26,6 +27,10 @@ present() {
     fonts) fc-list 2>/dev/null | grep -q DejaVuSans ;;
     node)  command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1 ;;
     osc)   command -v oscdump >/dev/null 2>&1 && command -v oscsend >/dev/null 2>&1 ;;
+    blender) for lib in libX11.so.6 libXrender.so.1 libXfixes.so.3 libXi.so.6 \
+                        libxkbcommon.so.0 libSM.so.6 libXt.so.6 libGL.so.1 libOpenGL.so.0; do
+               ldconfig -p 2>/dev/null | grep -q "$lib" || return 1
+             done ;;
     *)     echo "system-parts: unknown part $1" >&2; return 0 ;;
   esac
 }
@@ -41,6 +46,7 @@ packages() {
            command -v npm >/dev/null 2>&1 || printf 'npm'
            echo ;;
     osc)   echo liblo-tools ;;
+    blender) echo libx11-6 libxrender1 libxfixes3 libxi6 libxkbcommon0 libsm6 libxt6 libgl1 libopengl0 ;;
   esac
 }
 

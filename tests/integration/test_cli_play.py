@@ -113,6 +113,20 @@ def test_bvh_reproduces_trace_positions(sneaking_run: tuple[Path, Path]) -> None
             assert error < 1e-3, f"{role} {name}: {error * 1000:.3f} mm"
 
 
+def test_every_export_is_written(tmp_path: Path) -> None:
+    """--export is repeatable: one run writes the glTF and the BVHs, each once."""
+    glb, stem = tmp_path / "run.glb", tmp_path / "bvh" / "run.bvh"
+    result = run_cli("play", AWAKES, "--headless", "--seconds", "0.5",
+                     "--export", glb, "--export", stem)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    bvhs = [tmp_path / "bvh" / f"run-0-{role}.bvh" for role in ("head", "tail")]
+    listed = [line for line in result.stdout.splitlines() if line.startswith(("glb:", "bvh:"))]
+    assert listed == [f"bvh: {bvhs[0]}", f"bvh: {bvhs[1]}", f"glb: {glb}"]
+    assert glb.read_bytes()[:4] == b"glTF"
+    for path in bvhs:
+        assert Bvh(path.read_text()).nframes == 31
+
+
 def test_same_input_gives_byte_identical_trace(tmp_path: Path) -> None:
     a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
     for path in (a, b):
@@ -161,6 +175,7 @@ stance = "1124 - - 4164 - - - ."
         (["play", SNEAKING, "--tempo", "0"], "--tempo"),
         (["play", SNEAKING, "--ex", "1.5"], "--ex"),
         (["play", SNEAKING, "--fps", "abc"], "--fps"),
+        (["play", SNEAKING, "--export", "o/a.bvh", "--export", "o/a"], "o/a is exported twice"),
         (["play"], "FILE"),
         (["dance"], "invalid choice"),
     ],
