@@ -33,7 +33,9 @@ Every joint without children (head, wrists, ankles) ends in an ``End Site``: the
 (``body.head_top``), the fingertips (``body.hand``) and the toe tips (``body.toe``).
 
 Units: ``OFFSET`` values and the root position are in centimetres (the body is in metres);
-rotations in degrees; y up, as in the core.
+rotations in degrees; y up, as in the core. Blender's importer reads it with Scale 0.01 and
+its default axes (Forward -Z, Up Y); the README gives every option, and a test imports our
+files with Blender itself.
 
 Channels (48 per frame): the root ``pelvis`` has ``6 Xposition Yposition Zposition Zrotation
 Xrotation Yrotation``, every other joint ``3 Zrotation Xrotation Yrotation``, because DCC
