@@ -125,6 +125,13 @@ def test_every_export_is_written(tmp_path: Path) -> None:
     assert glb.read_bytes()[:4] == b"glTF"
     for path in bvhs:
         assert Bvh(path.read_text()).nframes == 31
+    # the same bytes as runs that export one file each
+    alone = tmp_path / "alone"
+    for export, written in ((alone / "run.glb", [glb]), (alone / "run.bvh", bvhs)):
+        result = run_cli("play", AWAKES, "--headless", "--seconds", "0.5", "--export", export)
+        assert result.returncode == 0, result.stderr
+        for path in written:
+            assert (alone / path.name).read_bytes() == path.read_bytes(), path.name
 
 
 def test_same_input_gives_byte_identical_trace(tmp_path: Path) -> None:
