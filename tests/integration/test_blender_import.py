@@ -30,11 +30,12 @@ SCRIPT = REPO / "tests" / "blender_bones.py"
 PLAY = REPO / "plays" / "procession.toml"
 STAGE = REPO / "plays" / "stages" / "troupe.toml"
 LIONS = 3
-SECONDS = 3.0
+SECONDS = 5.0  # 301 frames: longer than the factory scene's 250, so the duration must grow
 FPS = 60
-#: The trace frames compared: every 10th, 0 .. 180 (multiples of 5 so that glTF keys land
+LAST = round(SECONDS * FPS)
+#: The trace frames compared: every 20th, 0 .. 300 (multiples of 5 so that glTF keys land
 #: on whole frames of Blender's 24 fps scene).
-FRAMES = list(range(0, round(SECONDS * FPS) + 1, 10))
+FRAMES = list(range(0, LAST + 1, 20))
 TOLERANCE = 1e-3  # metres
 
 #: File > Import > Motion Capture (.bvh), as the README gives them (Forward, Up and Rotation
@@ -83,6 +84,7 @@ def imported(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     assert header["fps"] == FPS and header["joints"] == list(JOINTS)
     assert len(header["dancers"]) == 2 * LIONS
     joints = np.array([line["joints"] for line in lines if line["type"] == "frame"])
+    assert joints.shape == (LAST + 1, 2 * LIONS, len(JOINTS), 3)
     bvhs = {d["id"]: out / f"run-{d['lion']}-{d['role']}.bvh" for d in header["dancers"]}
 
     requests = [
@@ -120,7 +122,7 @@ def test_blender_imports_every_bvh_and_its_bones_follow_the_trace(imported: dict
         assert sorted(result["bones"]) == sorted(JOINTS)
         # Update Scene FPS and Duration: the scene plays the file at its rate, to its end
         assert result["fps"] == pytest.approx(FPS, rel=1e-5)
-        assert result["frame_end"] >= BVH_OPTIONS["frame_start"] + FRAMES[-1]
+        assert result["frame_end"] >= BVH_OPTIONS["frame_start"] + LAST
         names = {name: j for j, name in enumerate(JOINTS)}
         _assert_heads(result["bones"], names, expected[:, dancer])
 
