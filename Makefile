@@ -20,7 +20,7 @@ demo: demo-system $(STAMP)
 # System parts (tools/system-parts.sh says what each is, per Debian package): each is installed
 # only where its command or library is missing, and one that cannot be installed never stops the
 # run (the tests that need it skip and say why). The demo needs headless OpenGL and the HUD's font
-# only; the tests also need a JACK server and Node.js with npm.
+# only; the tests also need a JACK server, Node.js with npm and the X11/GL libraries bpy loads.
 DEMO_PARTS := gl fonts
 TEST_PARTS := jack gl fonts node blender
 # The glTF validator (npm), installed into the checkout.
