@@ -23,7 +23,7 @@ File layout (tab-indented, ``\\n`` line ends, ASCII)::
     }
     MOTION
     Frames: F
-    Frame Time: 0.01666667
+    Frame Time: 0.0166666667
     <one line per frame: every joint's channel values, in hierarchy order>
 
 Hierarchy: the joints are named as :data:`rhycap_live.core.body.JOINTS` and nested as
@@ -52,8 +52,9 @@ a ZXY decomposition would fold it into ``X <= 90``).
 Euler order ZXY means a joint's local rotation is ``R = Rz @ Rx @ Ry`` (the channels are
 listed in the order the rotations are multiplied; see
 :func:`rhycap_live.core.rotations.to_euler_zxy`). Numbers are written with fixed precision
-(``%.6f``, the frame time ``%.8f``) and ``-0.000000`` as ``0.000000``, so the same input
-always gives byte-identical output.
+(``%.6f``, the frame time ``%.10f``: close enough that Blender's Update Scene FPS sets
+exactly 60 fps, not a "custom" 59.99998) and ``-0.000000`` as ``0.000000``, so the same
+input always gives byte-identical output.
 """
 
 from __future__ import annotations
@@ -196,7 +197,7 @@ def format_bvh(body: Body, root: Array, local: Array, fps: float) -> str:
     lines = _hierarchy(body)
     lines.append("MOTION")
     lines.append(f"Frames: {values.shape[0]}")
-    lines.append("Frame Time: %.8f" % (1.0 / fps))
+    lines.append("Frame Time: %.10f" % (1.0 / fps))
     row = " ".join([_NUM] * values.shape[1])
     lines.append(_fix_zero("\n".join(row % tuple(frame) for frame in values.tolist())))
     return "\n".join(lines) + "\n"

@@ -121,7 +121,7 @@ def test_blender_imports_every_bvh_and_its_bones_follow_the_trace(imported: dict
     for dancer, result in imported["bvh"].items():
         assert sorted(result["bones"]) == sorted(JOINTS)
         # Update Scene FPS and Duration: the scene plays the file at its rate, to its end
-        assert result["fps"] == pytest.approx(FPS, rel=1e-5)
+        assert result["fps"] == FPS
         assert result["frame_end"] >= BVH_OPTIONS["frame_start"] + LAST
         names = {name: j for j, name in enumerate(JOINTS)}
         _assert_heads(result["bones"], names, expected[:, dancer])

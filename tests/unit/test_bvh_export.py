@@ -141,7 +141,7 @@ def test_hand_made_pose_hinge_signs() -> None:
         90.0,
         0.0,
     ]
-    assert "Frame Time: 0.03333333\n" in text
+    assert "Frame Time: 0.0333333333\n" in text
     # l_knee in frame order: after pelvis 6, chest 3, head 3, both arms 9 + 9, l_hip 3; its
     # channels are Z X Y.
     frame = text.rstrip("\n").split("\n")[-1].split(" ")
