@@ -64,6 +64,8 @@ class RunSummary:
     clamped_frames: int = 0
     hits: int = 0
     refusals: list[str] = field(default_factory=list)
+    #: What the conductor told (a tap the file's tempo map overrides, a missing phrase).
+    messages: list[str] = field(default_factory=list)
     trace: Path | None = None
     bvh: list[Path] = field(default_factory=list)
     glb: Path | None = None
@@ -227,9 +229,8 @@ def replay(
     first_bpm = options.settings.tempo_bpm or recording.tempos[0][1]
     conductor = Conductor(mapping, director.lions, first_bpm, "file", load_phrases(mapping))
     conductor.busy = director.busy_until
-    if options.settings.tempo_bpm is None:
-        for t, bpm in recording.tempos[1:]:
-            conductor.set_tempo(t, bpm, "file")
+    if options.settings.tempo_bpm is None:  # else --tempo: a free grid that taps move
+        conductor.follow_tempo_map(recording.tempos, "file")
     director.schedule(goal_commands(stage, grid_beat_time(conductor)))  # the file's beats
     events = recording.events
     cursor = 0
@@ -267,7 +268,9 @@ def replay(
                 settings=options.settings,
             )
         )
-    return run_frames(director, stage, run_for, options, header, feed, view=shown)
+    summary = run_frames(director, stage, run_for, options, header, feed, view=shown)
+    summary.messages = list(conductor.messages)
+    return summary
 
 
 def load_phrases(mapping: Mapping) -> dict[str, Play | str]:

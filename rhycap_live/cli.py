@@ -400,6 +400,8 @@ def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[n
         print(f"glb: {summary.glb}")
     for refusal in summary.refusals:
         print(f"planner: {refusal}")
+    for message in summary.messages:
+        print(f"note: {message}")
     if view is not None and view.frames is not None:
         print(f"frames: {view.frames}/frame_*.png")
     if view is not None and view.video is not None:

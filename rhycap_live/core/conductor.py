@@ -7,13 +7,15 @@ newer hit can still replace a waiting one). Pure and deterministic: times come i
 events.
 
 The grid is the MIDI clock while one runs, else a free grid at the tempo of ``--tempo``, a
-play, a recording's tempo map or tap tempo (``tempo_source`` says which).
+play, a recording's tempo map or tap tempo (``tempo_source`` says which). A recording's
+tempo map (``follow_tempo_map``) holds like a running clock: taps and the tempo keys do not
+move it (they say so once in ``messages``); a clock in the file still wins over it.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from collections.abc import Mapping as MappingABC
 from dataclasses import dataclass, field
 
@@ -98,6 +100,10 @@ class Conductor:
         #: When each lion's current action of a kind ends (the director's, set by the
         #: caller; a play or phrase under the pads keeps a hit waiting until then).
         self.busy: Callable[[int, ActionKind], float] = lambda lion, kind: -math.inf
+        #: The tempo map ``(t, bpm)`` the free grid follows (a recording's), if any.
+        self.tempo_map: tuple[tuple[float, float], ...] = ()
+        self._told: set[str] = set()
+        self._map_holds = ""
 
     # -- the grid ----------------------------------------------------------------------
 
@@ -110,9 +116,30 @@ class Conductor:
         return self.grid.bpm(t)
 
     def set_tempo(self, t: float, bpm: float, source: str) -> None:
-        """A new free-grid tempo from ``t`` (a recording's tempo map, ``+``/``-`` keys)."""
+        """A new free-grid tempo from ``t`` (the ``+``/``-`` keys, a tap); ignored, with a
+        message the first time, while a tempo map holds the grid."""
+        if self.tempo_map:
+            what = "tap tempo" if source == "tap" else "tempo change"
+            self._tell(f"{what} ignored: {self._map_holds}")
+            return
         self.free.set_tempo(t, bpm)
         self.tempo_source = source
+
+    def follow_tempo_map(self, tempos: Sequence[tuple[float, float]], source: str) -> None:
+        """The free grid follows ``tempos`` ``(t seconds, bpm)`` (a recording's tempo map, in
+        time order; ``source`` names it, e.g. ``file``) and keeps it: from now on taps and
+        the tempo keys leave it alone, as they leave a running MIDI clock."""
+        for t, bpm in tempos:
+            self.free.set_tempo(t, bpm)
+        self.tempo_map = tuple(tempos)
+        self.tempo_source = source
+        self._map_holds = f"the {source}'s tempo map sets the grid"
+
+    def _tell(self, message: str) -> None:
+        """Add ``message`` to ``messages`` unless it was told already."""
+        if message not in self._told:
+            self._told.add(message)
+            self.messages.append(message)
 
     # -- input -------------------------------------------------------------------------
 
@@ -200,13 +227,21 @@ class Conductor:
         elif b.command == "accent":
             state.accent = True
         elif b.command == "tap":
-            bpm = self.taps.tap(event.t)
-            if bpm is not None and not self.clock.running:
-                self.set_tempo(event.t, bpm, "tap")
+            self._tap(event.t)
         elif b.command == "goal":
             self._ready.append(GoalCommand(event.t, lion, None, source, b.direction))
         elif b.command == "phrase":
             self._phrase(event, b, lion)
+
+    def _tap(self, t: float) -> None:
+        """A tap at ``t``: the free grid's tempo from the fourth tap of a count on, unless a
+        tempo map (said once) or a running clock holds the grid."""
+        if self.tempo_map:
+            self._tell(f"tap tempo ignored: {self._map_holds}")
+            return
+        bpm = self.taps.tap(t)
+        if bpm is not None and not self.clock.running:
+            self.set_tempo(t, bpm, "tap")
 
     def _action(
         self,

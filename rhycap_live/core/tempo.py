@@ -7,13 +7,14 @@ Both implement ``Grid``, so the quantiser does not care which it has.
 
 Everything here is pure: time always comes in as an argument (seconds from the start of the
 run, as on ``MidiEvent.t``), nothing reads a clock. Tempo is in quarter notes per minute
-(BPM), lengths in seconds. Times fed to one object must not decrease.
+(BPM), lengths in seconds. Times fed to a clock follower or a tap tempo must not decrease
+(a free grid takes any).
 """
 
 from __future__ import annotations
 
 import math
-from bisect import bisect_right
+from bisect import bisect_left, bisect_right
 from collections import deque
 from dataclasses import dataclass
 from typing import Protocol
@@ -502,7 +503,8 @@ class FreeGrid:
 
     ``set_tempo(t, bpm)`` changes the tempo from ``t`` on and keeps the phase continuous: the
     fractional line position at ``t`` is the same under the old and the new tempo (the grid
-    is re-anchored there). Earlier tempos are kept, so queries about the past stay right.
+    is re-anchored there). Earlier tempos are kept, so queries about the past stay right; a
+    change before the last one replaces the map from there on (it never refuses a time).
     """
 
     def __init__(self, bpm: float, origin: float = 0.0) -> None:
@@ -511,15 +513,13 @@ class FreeGrid:
         self._u0s = [0.0]
 
     def set_tempo(self, t: float, bpm: float) -> None:
-        """Tempo ``bpm`` from ``t`` seconds on (not before the last change)."""
+        """Tempo ``bpm`` from ``t`` seconds on. Changes at or after ``t`` are replaced (the
+        new tempo holds from ``t`` until the next ``set_tempo``), earlier ones kept; the
+        phase at ``t`` is the old grid's. Any ``t`` is accepted, in any order."""
         step = _sixteenth_checked(bpm)
-        last = self._segments[-1]
-        if t < last.t0:
-            raise ValueError(f"tempo change at {t} before the last one at {last.t0}")
         u = self.position(t)
-        if t == last.t0:
-            self._segments[-1] = _Segment(t, u, step, bpm)
-            return
+        keep = bisect_left(self._t0s, t)  # segments that start before t
+        del self._segments[keep:], self._t0s[keep:], self._u0s[keep:]
         self._segments.append(_Segment(t, u, step, bpm))
         self._t0s.append(t)
         self._u0s.append(u)

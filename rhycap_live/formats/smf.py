@@ -7,8 +7,10 @@ Channels are 1-16 as drummers count; a note-on with velocity 0 is a note-off.
 
 from __future__ import annotations
 
+import io
 import math
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -69,21 +71,28 @@ def _event_of(msg: mido.Message, t: float, port: str) -> MidiEvent:
 
 
 def load_midi(path: str | Path) -> Recording:
-    """Read a Standard MIDI File; any failure becomes a one-line ``MidiFileError``."""
+    """Read a Standard MIDI File; any failure becomes a one-line ``MidiFileError``.
+
+    Every valid file reads: formats 0 and 1 (tracks merged on one time line, tempo meta
+    events from any track), format 2 (independent sequences: each track plays after the
+    one before, on its own tempo map from 120 BPM), metrical and SMPTE time division
+    (SMPTE: ``seconds = ticks / (fps * ticks_per_frame)``, 29 meaning 29.97 fps; tempo
+    events then set only the grid's tempo, not the time), running status, meta events and
+    ends of track anywhere, and chunks other than ``MThd``/``MTrk`` (skipped, as the
+    standard asks). The length runs to the last end of track, silence included.
+    """
     source = str(path)
     try:
-        midi = mido.MidiFile(source)
-        t = 0.0
+        midi = mido.MidiFile(file=io.BytesIO(_known_chunks(Path(source).read_bytes())))
+        if midi.type not in (0, 1, 2):
+            raise ValueError(f"unknown format {midi.type} (0, 1 and 2 exist)")
+        seconds_per_tick = _division(midi.ticks_per_beat)
+        sequences = [midi.tracks] if midi.type != 2 else [[track] for track in midi.tracks]
         events: list[MidiEvent] = []
         tempos: list[tuple[float, float]] = []
-        for msg in midi:  # merged tracks, times in seconds through the tempo map
-            t += msg.time
-            if msg.type == "set_tempo":
-                tempos.append((t, mido.tempo2bpm(msg.tempo)))
-                continue
-            event = event_of(msg, t, source)
-            if event is not None:
-                events.append(event)
+        length = 0.0
+        for tracks in sequences:  # format 2: one after another
+            length = _read_sequence(tracks, seconds_per_tick, length, source, events, tempos)
     except FileNotFoundError:
         raise MidiFileError(source, "", "no such file") from None
     except IsADirectoryError:
@@ -91,13 +100,88 @@ def load_midi(path: str | Path) -> Recording:
     except Exception as err:  # mido's reader fails in many ways on damaged files
         reason = str(err) or type(err).__name__
         raise MidiFileError(source, "", f"not a readable Standard MIDI File: {reason}") from None
-    if midi.type == 2:
-        raise MidiFileError(
-            source, "", "type 2 MIDI files (independent patterns) are not supported"
-        )
     if not tempos or tempos[0][0] > 0.0:
-        tempos.insert(0, (0.0, 120.0))
-    return Recording(tuple(events), tuple(tempos), t, source)
+        tempos.insert(0, (0.0, DEFAULT_BPM))
+    return Recording(tuple(events), tuple(tempos), length, source)
+
+
+#: The tempo of a file (or a format 2 sequence) until its first tempo event, BPM.
+DEFAULT_BPM = 120.0
+
+#: SMPTE frame rates by their header code; 29 is drop-frame 30, i.e. 29.97 fps.
+SMPTE_FPS = {24: 24.0, 25: 25.0, 29: 30000.0 / 1001.0, 30: 30.0}
+
+SecondsPerTick = Callable[[float], float]
+
+
+def _division(division: int) -> SecondsPerTick:
+    """Seconds per tick at a tempo (BPM) from the header's division (mido reads it as a
+    signed 16-bit number: negative for SMPTE, whose high byte is minus the frame rate and
+    low byte the ticks per frame)."""
+    if division > 0:
+        return lambda bpm: 60.0 / (bpm * division)
+    if division == 0:
+        raise ValueError("the header's time division is 0 ticks per beat")
+    code, per_frame = -(division >> 8), division & 0xFF
+    if code not in SMPTE_FPS or per_frame == 0:
+        raise ValueError(f"SMPTE time division {code} fps x {per_frame} ticks is not valid")
+    tick = 1.0 / (SMPTE_FPS[code] * per_frame)
+    return lambda bpm: tick
+
+
+def _read_sequence(
+    tracks: list[mido.MidiTrack],
+    seconds_per_tick: SecondsPerTick,
+    start: float,
+    source: str,
+    events: list[MidiEvent],
+    tempos: list[tuple[float, float]],
+) -> float:
+    """Append the events and tempo changes of ``tracks`` played together from ``start``
+    seconds; returns when the sequence ends (its last end of track), seconds."""
+    timed: list[tuple[int, int, int, mido.Message | mido.MetaMessage]] = []
+    for n, track in enumerate(tracks):
+        tick = 0
+        for i, msg in enumerate(track):
+            tick += msg.time
+            timed.append((tick, n, i, msg))
+    timed.sort(key=lambda e: e[:3])  # as mido merges: by tick, then track, then place
+    anchor_tick, anchor_t, bpm = 0, start, DEFAULT_BPM
+    _add_tempo(tempos, start, bpm)
+    t = start
+    for tick, _, _, msg in timed:
+        t = anchor_t + (tick - anchor_tick) * seconds_per_tick(bpm)
+        if msg.type == "set_tempo":
+            anchor_tick, anchor_t, bpm = tick, t, mido.tempo2bpm(msg.tempo)
+            _add_tempo(tempos, t, bpm)
+            continue
+        event = event_of(msg, t, source)
+        if event is not None:
+            events.append(event)
+    return t
+
+
+def _add_tempo(tempos: list[tuple[float, float]], t: float, bpm: float) -> None:
+    """Append a tempo change: one at the same time as the last replaces it, one that
+    changes nothing is dropped."""
+    if tempos and tempos[-1][0] == t:
+        tempos.pop()
+    if not tempos or tempos[-1][1] != bpm:
+        tempos.append((t, bpm))
+
+
+def _known_chunks(data: bytes) -> bytes:
+    """The file without its alien chunks (anything but ``MThd`` and ``MTrk``), which a
+    reader must skip; a file that does not parse as chunks is returned as it is (mido
+    reports what is wrong)."""
+    out, pos = bytearray(), 0
+    while pos + 8 <= len(data):
+        size = int.from_bytes(data[pos + 4 : pos + 8], "big")
+        end = pos + 8 + size
+        if data[pos : pos + 4] in (b"MThd", b"MTrk") or end > len(data):
+            out += data[pos:end]
+        pos = end
+    return bytes(out + data[pos:]) if data[:4] == b"MThd" else data
 
 
 #: Ticks per quarter note of the files we write: 33 us at 120 BPM, so a replay puts every hit

@@ -120,3 +120,38 @@ def test_midi_clock_becomes_the_grid() -> None:
     t = 0.001 + 24 * 4 * period + 0.01  # a hair after a beat
     hit = c.feed(note(t, 36))
     assert hit is not None and hit.grid_t == pytest.approx(0.001 + 24 * 4 * period, abs=1e-6)
+
+
+def test_a_files_tempo_map_holds_against_taps_and_tempo_keys() -> None:
+    """A recording's tempo map is the grid, as a running clock is live: the cowbell's taps
+    are hits (their hit records say ``tap``) but move nothing, said once; the hi-hat pedal
+    still sets the timing."""
+    c = conductor()
+    song = [(0.5 * k, 100.0 + k % 7) for k in range(420)]  # 420 changes up to 209.5 s
+    c.follow_tempo_map(song, "file")
+    assert c.tempo_source == "file" and c.bpm(26.4) == 100.0 + 52 % 7
+    hits = [c.feed(note(26.33 + k * 0.6, 56)) for k in range(6)]  # four taps and more
+    assert [h.command for h in hits if h is not None] == ["tap"] * 6
+    c.set_tempo(30.0, 140.0, "fixed")  # the window's + key
+    assert [c.bpm(t) for t, _ in song] == [bpm for _, bpm in song]  # the map is intact
+    assert c.tempo_source == "file"
+    assert c.messages == [
+        "tap tempo ignored: the file's tempo map sets the grid",
+        "tempo change ignored: the file's tempo map sets the grid",
+    ]
+    c.feed(cc(31.0, 4, 127))
+    c.feed(note(31.0, 36))
+    (a,) = actions(c, 32.0)  # on its line
+    assert a.timing == 1.0 and a.tempo_bpm == c.bpm(31.0)
+
+
+def test_a_clock_in_the_file_wins_over_its_tempo_map() -> None:
+    c = conductor()
+    c.follow_tempo_map([(0.0, 120.0), (1.0, 90.0)], "file")
+    c.feed(MidiEvent(0.0, "f.mid", "start"))
+    period = 60.0 / (100.0 * 24)
+    for k in range(24 * 8):
+        c.feed(MidiEvent(k * period, "f.mid", "clock"))
+    assert c.tempo_source == "clock" and c.bpm(4.0) == pytest.approx(100.0, abs=0.5)
+    c.feed(MidiEvent(24 * 8 * period, "f.mid", "stop"))
+    assert c.bpm(4.0) == 90.0  # stopped: the file's map again

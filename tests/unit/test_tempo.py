@@ -387,11 +387,27 @@ def test_free_grid_tempo_change_keeps_the_phase() -> None:
     grid.set_tempo(2.0, 100.0)  # a second change at the same time replaces the first
     assert grid.bpm(2.0) == 100.0
     with pytest.raises(ValueError):
-        grid.set_tempo(1.5, 80.0)
-    with pytest.raises(ValueError):
         grid.set_tempo(3.0, 0.0)
     with pytest.raises(ValueError):
         FreeGrid(math.nan)
+
+
+def test_a_tempo_change_before_the_last_replaces_the_map_from_there() -> None:
+    """A free grid refuses no time: a change before the last one (a tap into a grid that
+    holds a file's whole tempo map) holds from its time on, the later changes dropped."""
+    grid = FreeGrid(120.0)
+    for k in range(1, 400):  # a whole song's tempo map
+        grid.set_tempo(0.5 * k, 100.0 + k % 7)
+    at = grid.position(26.33)
+    grid.set_tempo(26.33, 80.0)
+    assert grid.position(26.33) == pytest.approx(at)  # the phase is kept
+    assert grid.bpm(26.0) == 100.0 + 52 % 7  # earlier changes stay
+    assert grid.bpm(26.33) == grid.bpm(199.0) == 80.0
+    assert grid.line_time(round(at) + 8) == pytest.approx(
+        26.33 + (round(at) + 8 - at) * sixteenth_seconds(80.0)
+    )
+    grid.set_tempo(-1.0, 60.0)  # before the origin: the whole map
+    assert grid.bpm(0.0) == grid.bpm(300.0) == 60.0
 
 
 @given(
