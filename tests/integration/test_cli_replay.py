@@ -1,4 +1,4 @@
-"""`rhycap-live replay` from the command line: damaged files, determinism."""
+"""`rhycap-live replay` from the command line: damaged files, determinism, every valid file."""
 
 from __future__ import annotations
 
@@ -6,7 +6,10 @@ from pathlib import Path
 
 import mido
 import pytest
+from smf_corpus import FEATURES, Built, whole_song
 from test_cli_play import read_lines, run_cli
+
+from rhycap_live.formats.smf import load_midi
 
 pytestmark = pytest.mark.integration
 
@@ -94,3 +97,41 @@ def test_the_stage_goal_keys_fall_on_the_files_beats(session: Path, tmp_path: Pa
     assert any(abs(t - 32 * beat) < 1e-4 for t in times), times
     keyed = [p for p in plans if abs(p["t"] - 16 * beat) < 1e-4]
     assert keyed[0]["goal"] == [3.5, 4.2]
+
+
+# -- every valid file replays (the corpus of tests/smf_corpus.py) --------------------------
+
+#: Frames per second of the corpus replays: the hits are fed before each frame, whatever
+#: the rate, and few frames keep the runs quick.
+CORPUS_FPS = "4"
+
+
+def _replayed(built: Built, tmp_path: Path) -> tuple[str, list[dict]]:
+    trace = tmp_path / "t.jsonl"
+    result = run_cli("replay", built.path, "--headless", "--trace", trace, "--fps", CORPUS_FPS)
+    assert result.returncode == 0 and "Traceback" not in result.stderr, result.stderr
+    hits = [line for line in read_lines(trace) if line["type"] == "hit"]
+    assert [h["t"] for h in hits] == pytest.approx(built.note_ons, abs=1e-6)  # one each
+    assert f"{len(built.note_ons)} hits" in result.stdout
+    return result.stdout, read_lines(trace)
+
+
+@pytest.mark.parametrize("name", sorted(FEATURES))
+def test_every_valid_file_replays_with_a_hit_line_per_note_on(name: str, tmp_path: Path) -> None:
+    _replayed(FEATURES[name](tmp_path / f"{name}.mid"), tmp_path)
+
+
+def test_a_whole_song_replays_on_its_tempo_map_and_its_taps_are_hits(tmp_path: Path) -> None:
+    """pretty-midi's ``example.mid`` crashed replay: type 0, 420 tempo changes and a cowbell
+    (a tap in the General MIDI mapping) on channel 10. Its taps are hits that do not move
+    the file's grid (said once); its hi-hat pedal still sets the timing."""
+    built = whole_song(tmp_path / "song.mid")
+    stdout, lines = _replayed(built, tmp_path)
+    assert stdout.count("tap tempo ignored: the file's tempo map sets the grid") == 1
+    hits = [line for line in lines if line["type"] == "hit"]
+    assert sum(h["command"] == "tap" for h in hits) == 120  # a cowbell on every beat
+    assert {h["channel"] for h in hits} == set(range(1, 17))
+    tempos = {round(bpm, 6) for _, bpm in load_midi(built.path).tempos}
+    actions = [line for line in lines if line["type"] == "action" and line["source"] == "midi"]
+    assert actions and all(round(a["tempo_bpm"], 6) in tempos for a in actions)
+    assert len({a["timing"] for a in actions}) > 10  # CC4 moved it
