@@ -506,10 +506,14 @@ def cmd_plot(args: argparse.Namespace) -> int:
 
 
 def cmd_recover(args: argparse.Namespace) -> int:
-    from .live.recorder import journal_path, recover
+    from .live.recorder import describe_lines, journal_path, recover
 
-    count = recover(args.file)
-    print(f"recovered {count} messages from {journal_path(args.file)} into {args.file}")
+    done = recover(args.file)
+    print(f"recovered {done.messages} messages from {journal_path(args.file)} into {args.file}")
+    if done.damaged:
+        print(f"skipped {describe_lines(list(done.damaged))} damaged")
+    if done.cut:
+        print("dropped the last line, cut off by the crash")
     return 0
 
 

@@ -4,7 +4,8 @@ Each message is appended to a journal as it comes (``FILE.mid.journal``, JSON Li
 line by line, so a ``kill -9`` loses at most the line being written), and the Standard MIDI
 File itself is rewritten atomically (temporary file, then rename) at least every second and
 at the end. After a crash the SMF on disk is valid and holds everything up to a second
-before it; ``rhycap-live recover FILE.mid`` rebuilds the rest from the journal.
+before it; ``rhycap-live recover FILE.mid`` rebuilds the rest from the journal (a damaged
+line is skipped and reported, the rest recovered).
 
 Journal lines: a header ``{"format":"rhycap-journal","version":1}``, then
 ``{"t":s,"port":name,"raw":[bytes]}`` per message and ``{"t":s,"bpm":b}`` per tempo change.
@@ -14,8 +15,9 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
-from typing import IO
+from typing import IO, Any, TypeGuard
 
 from ..core.events import MidiEvent
 from ..formats.errors import MidiFileError
@@ -73,29 +75,93 @@ class Recorder:
         self._journal.close()
 
 
-def recover(path: Path) -> int:
-    """Rebuild ``path`` from its journal; returns the number of messages. A torn last line
-    (the crash) is skipped."""
+@dataclass(frozen=True)
+class Recovery:
+    """What ``recover`` rebuilt: the messages written, the numbers (from 1) of the damaged
+    lines it skipped, and whether the last line was cut off (the crash; dropped too)."""
+
+    messages: int
+    damaged: tuple[int, ...]
+    cut: bool
+
+
+#: The tempos a Standard MIDI File can hold, BPM (1 to 2^24 - 1 microseconds per beat).
+SMF_BPM = (60e6 / 0xFFFFFF, 60e6)
+
+
+def recover(path: Path) -> Recovery:
+    """Rebuild ``path`` from its journal: every line that reads (UTF-8, JSON, a message or a
+    tempo with sound values) is kept, every other one skipped and counted, so one damaged
+    byte (a crash, a bad disk) loses one line. Raises ``MidiFileError`` when the journal is
+    not ours or when lines were damaged and no message survived (``path`` is then left as
+    it was)."""
     journal = journal_path(path)
     try:
-        text = journal.read_text(encoding="utf-8")
+        data = journal.read_bytes()
     except OSError as err:
         raise MidiFileError(str(journal), "", f"cannot read the journal: {err.strerror}") from None
+    lines = data.split(b"\n")
+    last_whole = data.endswith(b"\n")
+    if last_whole:
+        lines.pop()  # the empty rest after the final line end
     messages: list[tuple[float, tuple[int, ...]]] = []
     tempos: list[tuple[float, float]] = []
-    for n, line in enumerate(text.splitlines(), 1):
-        try:
-            obj = json.loads(line)
-        except json.JSONDecodeError:
-            if n == len(text.splitlines()):
-                break  # the line the crash cut
-            raise MidiFileError(str(journal), f"line {n}", "not a journal line") from None
-        if n == 1:
-            if obj.get("format") != JOURNAL_FORMAT:
-                raise MidiFileError(str(journal), "line 1", "not a rhycap-live journal")
-        elif "raw" in obj:
-            messages.append((float(obj["t"]), tuple(int(b) for b in obj["raw"])))
-        elif "bpm" in obj:
-            tempos.append((float(obj["t"]), float(obj["bpm"])))
+    damaged: list[int] = []
+    cut = False
+    for n, line in enumerate(lines, 1):
+        obj = _json(line)
+        if n == 1 and obj is not None and obj.get("format") != JOURNAL_FORMAT:
+            raise MidiFileError(str(journal), "line 1", "not a rhycap-live journal")
+        message, tempo = (None, None) if obj is None else (_message(obj), _tempo(obj))
+        if message is not None:
+            messages.append(message)
+        elif tempo is not None:
+            tempos.append(tempo)
+        elif n == len(lines) and not last_whole:
+            cut = True  # the line the crash cut
+        elif obj is None or n > 1:
+            damaged.append(n)
+    if damaged and not messages:
+        raise MidiFileError(
+            str(journal), "", f"no message could be recovered ({describe_lines(damaged)} damaged)"
+        )
     write_midi(path, messages, tempos or [(0.0, 120.0)])
-    return len(messages)
+    return Recovery(len(messages), tuple(damaged), cut)
+
+
+def describe_lines(numbers: list[int], shown: int = 10) -> str:
+    """``1 line (line 4)``, ``3 lines (lines 4, 9, 12)``, at most ``shown`` numbers."""
+    listed = ", ".join(str(n) for n in numbers[:shown])
+    more = f" and {len(numbers) - shown} more" if len(numbers) > shown else ""
+    if len(numbers) == 1:
+        return f"1 line (line {listed})"
+    return f"{len(numbers)} lines (lines {listed}{more})"
+
+
+def _json(line: bytes) -> dict[str, Any] | None:
+    """The JSON object of a journal line, or None when it is not one (bad UTF-8 included)."""
+    try:
+        obj = json.loads(line.decode("utf-8"))
+    except ValueError:  # UnicodeDecodeError and JSONDecodeError both are
+        return None
+    return obj if isinstance(obj, dict) else None
+
+
+def _number(x: object) -> TypeGuard[float]:
+    return isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _message(obj: dict[str, Any]) -> tuple[float, tuple[int, ...]] | None:
+    t, raw = obj.get("t"), obj.get("raw")
+    if not (_number(t) and t >= 0 and isinstance(raw, list) and raw):
+        return None
+    if not all(isinstance(b, int) and 0 <= b <= 0xFF for b in raw) or not 0x80 <= raw[0] < 0xF0:
+        return None
+    return float(t), tuple(raw)
+
+
+def _tempo(obj: dict[str, Any]) -> tuple[float, float] | None:
+    t, bpm = obj.get("t"), obj.get("bpm")
+    if not (_number(t) and t >= 0 and _number(bpm) and SMF_BPM[0] <= bpm <= SMF_BPM[1]):
+        return None
+    return float(t), float(bpm)
