@@ -135,3 +135,17 @@ def test_a_whole_song_replays_on_its_tempo_map_and_its_taps_are_hits(tmp_path: P
     actions = [line for line in lines if line["type"] == "action" and line["source"] == "midi"]
     assert actions and all(round(a["tempo_bpm"], 6) in tempos for a in actions)
     assert len({a["timing"] for a in actions}) > 10  # CC4 moved it
+
+
+def test_with_tempo_the_songs_taps_move_a_free_grid(tmp_path: Path) -> None:
+    """``--tempo`` replaces the file's map by a free grid, which the taps move (as live
+    without a clock): the cowbell on every beat of a 100-140 BPM song leaves 90 behind."""
+    built = whole_song(tmp_path / "song.mid", seconds=20.0)
+    trace = tmp_path / "t.jsonl"
+    result = run_cli("replay", built.path, "--headless", "--trace", trace, "--fps", CORPUS_FPS,
+                     "--tempo", "90")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "ignored" not in result.stdout
+    actions = [line for line in read_lines(trace) if line["type"] == "action"]
+    tempos = [a["tempo_bpm"] for a in actions]
+    assert tempos[0] == 90.0 and all(100.0 <= bpm <= 141.0 for bpm in tempos[-10:])
