@@ -115,6 +115,11 @@ class Conductor:
     def bpm(self, t: float) -> float:
         return self.grid.bpm(t)
 
+    def tempo_since(self, t: float) -> float:
+        """When the tempo in force at ``t`` began, seconds: the free grid's last change (a
+        tap's time, not the frame's), or ``t`` itself while a clock runs."""
+        return t if self.clock.running else self.free.changed_at(t)
+
     def set_tempo(self, t: float, bpm: float, source: str) -> None:
         """A new free-grid tempo from ``t`` (the ``+``/``-`` keys, a tap); ignored, with a
         message the first time, while a tempo map holds the grid."""

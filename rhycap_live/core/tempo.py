@@ -547,6 +547,11 @@ class FreeGrid:
         """The tempo at ``t`` seconds, BPM."""
         return self._at_time(t).bpm
 
+    def changed_at(self, t: float) -> float:
+        """When the tempo in force at ``t`` seconds was set, seconds (the origin for the
+        first)."""
+        return self._at_time(t).t0
+
     def sixteenth(self, t: float) -> float:
         """Length of a sixteenth at ``t`` seconds, seconds."""
         return self._at_time(t).step

@@ -56,7 +56,9 @@ class Recorder:
             self._line({"t": round(event.t, 6), "port": event.port, "raw": list(event.raw)})
 
     def tempo(self, t: float, bpm: float) -> None:
-        """Note the grid's tempo at ``t`` (kept when it moved by more than 0.01 BPM)."""
+        """Note the grid's tempo from ``t`` on (kept when it moved by more than 0.01 BPM; a
+        ``t`` before the last change counts from that change)."""
+        t = max(t, self.tempos[-1][0])
         if abs(bpm - self.tempos[-1][1]) > 0.01:
             self.tempos.append((t, bpm))
             self._line({"t": round(t, 6), "bpm": bpm})

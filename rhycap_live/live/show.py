@@ -118,7 +118,7 @@ def run_live(
         if recorder is not None:
             for event in events:
                 recorder.record(event)
-            recorder.tempo(t, conductor.bpm(t))
+            recorder.tempo(conductor.tempo_since(t), conductor.bpm(t))  # a tap's own time
             recorder.tick(now())
         report(
             "tempo",

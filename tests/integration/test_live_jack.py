@@ -137,14 +137,17 @@ def test_ports_lists_virtual_ports(jack: dict[str, str]) -> None:
     assert "drum-brain" in result.stdout
 
 
-def test_a_recording_replays_to_the_same_actions(jack: dict[str, str], tmp_path: Path) -> None:
+def _replays_to_the_same_actions(
+    jack: dict[str, str], tmp_path: Path, port: str, sends: list[tuple[list[int], float]]
+) -> list[dict]:
+    """Play ``sends`` (message, pause after it in seconds) into a recorded show, replay the
+    recording and check the actions match; returns the live actions."""
     live_trace, rec = tmp_path / "live.jsonl", tmp_path / "show.mid"
-    show = start_show(jack, "rhy-kit-d", live_trace, "--seconds", "5", "--record", str(rec))
-    out = open_sender("rhy-kit-d")
-    for k in range(12):
-        out.send_message([0x99, (36, 38, 49, 45)[k % 4], 30 + 7 * k])
-        out.send_message([0xB9, 4, 10 * k])  # hi-hat pedal: timing
-        time.sleep(0.21)
+    show = start_show(jack, port, live_trace, "--seconds", "5", "--record", str(rec))
+    out = open_sender(port)
+    for message, pause in sends:
+        out.send_message(message)
+        time.sleep(pause)
     out.close_port()
     _, stderr = show.communicate(timeout=60)
     assert show.returncode == 0, stderr
@@ -162,6 +165,26 @@ def test_a_recording_replays_to_the_same_actions(jack: dict[str, str], tmp_path:
     for a, b in zip(live_actions, replayed, strict=True):
         assert (a["dancer"], a["kind"], a["code"]) == (b["dancer"], b["kind"], b["code"])
         assert abs(a["t_start"] - b["t_start"]) < 0.002 and abs(a["t_end"] - b["t_end"]) < 0.002
+    return live_actions
+
+
+def test_a_recording_replays_to_the_same_actions(jack: dict[str, str], tmp_path: Path) -> None:
+    sends = []
+    for k in range(12):
+        sends.append(([0x99, (36, 38, 49, 45)[k % 4], 30 + 7 * k], 0.0))
+        sends.append(([0xB9, 4, 10 * k], 0.21))  # hi-hat pedal: timing
+    _replays_to_the_same_actions(jack, tmp_path, "rhy-kit-d", sends)
+
+
+def test_a_recording_with_taps_replays_on_the_tapped_tempo(
+    jack: dict[str, str], tmp_path: Path
+) -> None:
+    """Taps move the live grid; the recording's tempo map holds what they did (from the
+    tap itself), and the replay, whose map holds its grid, acts the same."""
+    sends = [([0x99, 56, 100], 0.45) for _ in range(6)]  # the cowbell: 133 BPM
+    sends += [([0x99, (36, 38)[k % 2], 60 + 5 * k], 0.17) for k in range(10)]
+    live = _replays_to_the_same_actions(jack, tmp_path, "rhy-kit-t", sends)
+    assert live[-1]["tempo_bpm"] == pytest.approx(60 / 0.45, abs=4)
 
 
 def test_kill_9_leaves_a_valid_recording_and_recover_restores_the_rest(

@@ -155,3 +155,14 @@ def test_a_clock_in_the_file_wins_over_its_tempo_map() -> None:
     assert c.tempo_source == "clock" and c.bpm(4.0) == pytest.approx(100.0, abs=0.5)
     c.feed(MidiEvent(24 * 8 * period, "f.mid", "stop"))
     assert c.bpm(4.0) == 90.0  # stopped: the file's map again
+
+
+def test_tempo_since_gives_the_taps_own_time() -> None:
+    """What a recording notes as the time of a tapped tempo: the tap, not the frame."""
+    c = conductor()
+    assert c.tempo_since(5.0) == 0.0
+    for k in range(4):
+        c.feed(note(10.0 + k * 0.6, 56))
+    assert c.tempo_source == "tap" and c.tempo_since(11.81) == pytest.approx(11.8)
+    c.feed(MidiEvent(12.0, "daw", "start"))
+    assert c.tempo_since(12.5) == 12.5  # a running clock's tempo moves with every clock
