@@ -245,8 +245,9 @@ def replay(
                 hits.append(hit)
         return hits, conductor.due(t)
 
-    # a bar after the last event, so the last actions finish
-    tail = 16 * 60.0 / (4.0 * conductor.bpm(recording.length))
+    # a bar after the last event, so the last actions finish; at least a frame, so the
+    # last event comes before a frame however fast the file's tempo
+    tail = max(16 * 60.0 / (4.0 * conductor.bpm(recording.length)), 1.0 / options.fps)
     seconds = options.seconds if options.seconds is not None else recording.length + tail
     run_for = None if options.until_closed and options.seconds is None else seconds
     header: dict[str, Any] = {

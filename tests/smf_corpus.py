@@ -153,6 +153,18 @@ def tempo_changes(path: Path) -> Built:
     return metrical(path, [changes, beats(120, step=91)])
 
 
+def extreme_tempos(path: Path) -> Built:
+    """The slowest tempo a file can hold (2^24 - 1 us per beat, 3.6 BPM), 120 BPM, then to
+    the end the fastest (1 us per beat, 60 million BPM): notes in each."""
+    timed = [
+        (0, mido.MetaMessage("set_tempo", tempo=0xFFFFFF)),
+        (200, mido.MetaMessage("set_tempo", tempo=500_000)),
+        (400, mido.MetaMessage("set_tempo", tempo=1)),
+        *beats(14, step=50),
+    ]
+    return metrical(path, [timed], kind=0)
+
+
 def smpte(path: Path, fps: int = 25, per_frame: int = 40) -> Built:
     """SMPTE time division: a tick is ``1 / (fps * per_frame)`` seconds (29 is 29.97 fps),
     whatever the tempo events say."""
@@ -331,6 +343,7 @@ FEATURES: dict[str, Callable[[Path], Built]] = {
     "format_1_many_tracks": format_1_many_tracks,
     "format_2": format_2,
     "tempo_changes": tempo_changes,
+    "extreme_tempos": extreme_tempos,
     "smpte_24": lambda p: smpte(p, 24, 4),
     "smpte_25": smpte,
     "smpte_29_97": lambda p: smpte(p, 29, 80),
