@@ -184,13 +184,6 @@ def running_status(path: Path) -> Built:
     notes and note-ons of velocity 0 as data bytes only (a note-off with its own status
     between them, a meta event that cancels running status)."""
 
-    def varint(n: int) -> bytes:
-        out = [n & 0x7F]
-        while n > 0x7F:
-            n >>= 7
-            out.insert(0, 0x80 | (n & 0x7F))
-        return bytes(out)
-
     body = bytearray(varint(0) + bytes([0x99, KICK, 100]))
     ticks, tick = [0], 0
     for k in range(1, 40):
@@ -204,6 +197,34 @@ def running_status(path: Path) -> Built:
     body += varint(5) + bytes([HIHAT, 0])
     ticks.append(tick + 1010)
     end = tick + 1015
+    return _by_hand(path, body, ticks, end)
+
+
+def sysex_escapes(path: Path) -> Built:
+    """SysEx in two packets (``F0`` without its ``F7``, then an ``F7`` continuation) and
+    escapes (``F7`` events carrying a clock and a song select) between notes, by hand."""
+    body = bytearray(varint(0) + bytes([0x99, KICK, 100]))
+    body += varint(10) + bytes([0xF7, 1, 0xF8])  # an escape: a timing clock
+    body += varint(10) + bytes([0xF0, 3, 0x43, 0x12, 0x00])  # a first packet, no F7
+    body += varint(10) + bytes([0xF7, 3, 0x43, 0x12, 0xF7])  # the continuation, ends
+    body += varint(10) + bytes([0xF7, 2, 0xF3, 0x01])  # an escape: song select 1
+    body += varint(10) + bytes([0x99, SNARE, 90])
+    body += varint(100) + bytes([SNARE, 0])
+    return _by_hand(path, body, [0, 50], 150)
+
+
+def varint(n: int) -> bytes:
+    """A variable-length quantity (delta times, lengths)."""
+    out = [n & 0x7F]
+    while n > 0x7F:
+        n >>= 7
+        out.insert(0, 0x80 | (n & 0x7F))
+    return bytes(out)
+
+
+def _by_hand(path: Path, body: bytearray, ticks: list[int], end: int) -> Built:
+    """Write a format 0 file of one track ``body`` (its end of track added) at ``TPB``
+    and 120 BPM; ``ticks`` are its note-ons, ``end`` its last tick."""
     body += varint(0) + bytes([0xFF, 0x2F, 0])
     head = b"MThd" + struct.pack(">Ihhh", 6, 0, 1, TPB)
     path.write_bytes(head + b"MTrk" + struct.pack(">I", len(body)) + bytes(body))
@@ -349,6 +370,7 @@ FEATURES: dict[str, Callable[[Path], Built]] = {
     "smpte_29_97": lambda p: smpte(p, 29, 80),
     "smpte_30": lambda p: smpte(p, 30, 100),
     "running_status": running_status,
+    "sysex_escapes": sysex_escapes,
     "velocity_zero": velocity_zero,
     "overlapping": overlapping,
     "every_channel": every_channel,

@@ -78,12 +78,13 @@ def load_midi(path: str | Path) -> Recording:
     one before, on its own tempo map from 120 BPM), metrical and SMPTE time division
     (SMPTE: ``seconds = ticks / (fps * ticks_per_frame)``, 29 meaning 29.97 fps; tempo
     events then set only the grid's tempo, not the time), running status, meta events and
-    ends of track anywhere, and chunks other than ``MThd``/``MTrk`` (skipped, as the
-    standard asks). The length runs to the last end of track, silence included.
+    ends of track anywhere, SysEx in packets and escapes, and chunks other than
+    ``MThd``/``MTrk`` (skipped, as the standard asks). The length runs to the last end of
+    track, silence included.
     """
     source = str(path)
     try:
-        midi = mido.MidiFile(file=io.BytesIO(_known_chunks(Path(source).read_bytes())))
+        midi = _parse(_known_chunks(Path(source).read_bytes()))
         if midi.type not in (0, 1, 2):
             raise ValueError(f"unknown format {midi.type} (0, 1 and 2 exist)")
         seconds_per_tick = _division(midi.ticks_per_beat)
@@ -168,6 +169,19 @@ def _add_tempo(tempos: list[tuple[float, float]], t: float, bpm: float) -> None:
         tempos.pop()
     if not tempos or tempos[-1][1] != bpm:
         tempos.append((t, bpm))
+
+
+def _parse(data: bytes) -> mido.MidiFile:
+    """mido's reading of the file ``data``. SysEx escapes (``F7`` events, which may carry any
+    bytes: a clock, a song select) make mido's strict reader refuse a valid file; such a
+    file is read again with mido's clipping of data bytes, which in a valid file touches
+    nothing but those escapes (read as SysEx, which a replay passes by)."""
+    try:
+        return mido.MidiFile(file=io.BytesIO(data))
+    except ValueError as err:  # mido's own format errors are OSError and EOFError
+        if "data byte" not in str(err):
+            raise
+    return mido.MidiFile(file=io.BytesIO(data), clip=True)
 
 
 def _known_chunks(data: bytes) -> bytes:

@@ -16,8 +16,11 @@ from rhycap_live.formats.errors import MidiFileError
 from rhycap_live.formats.smf import load_midi
 
 CASES = {**FEATURES, "whole_song": smf_corpus.whole_song}
-#: The files mido can play itself (formats 0 and 1 in metrical time, no alien chunks).
-MIDO_PLAYS = sorted(set(CASES) - {"format_2", "alien_chunks"} - {n for n in CASES if "smpte" in n})
+#: The files mido can play itself (formats 0 and 1 in metrical time, no alien chunks, no
+#: SysEx escapes).
+MIDO_PLAYS = sorted(
+    set(CASES) - {"format_2", "alien_chunks", "sysex_escapes"} - {n for n in CASES if "smpte" in n}
+)
 
 
 @pytest.fixture(params=sorted(CASES))
