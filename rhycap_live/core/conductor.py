@@ -124,8 +124,7 @@ class Conductor:
         """A new free-grid tempo from ``t`` (the ``+``/``-`` keys, a tap); ignored, with a
         message the first time, while a tempo map holds the grid."""
         if self.tempo_map:
-            what = "tap tempo" if source == "tap" else "tempo change"
-            self._tell(f"{what} ignored: {self._map_holds}")
+            self._tell(f"tempo change ignored: {self._map_holds}")
             return
         self.free.set_tempo(t, bpm)
         self.tempo_source = source
