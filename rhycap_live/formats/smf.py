@@ -153,6 +153,8 @@ def _read_sequence(
     for tick, _, _, msg in timed:
         t = anchor_t + (tick - anchor_tick) * seconds_per_tick(bpm)
         if msg.type == "set_tempo":
+            if msg.tempo == 0:
+                raise ValueError(f"a tempo event of 0 microseconds per beat at {t:.3f} s")
             anchor_tick, anchor_t, bpm = tick, t, mido.tempo2bpm(msg.tempo)
             _add_tempo(tempos, t, bpm)
             continue

@@ -98,3 +98,12 @@ def test_an_impossible_header_is_one_clear_error(
                      + struct.pack(">I", len(track)) + track)  # fmt: skip
     with pytest.raises(MidiFileError, match=reason):
         load_midi(path)
+
+
+def test_a_tempo_of_zero_is_one_clear_error(tmp_path: Path) -> None:
+    path = tmp_path / "zero.mid"
+    track = bytes([0, 0x99, 36, 100, 0x60, 0xFF, 0x51, 3, 0, 0, 0, 0, 0xFF, 0x2F, 0])
+    path.write_bytes(b"MThd" + struct.pack(">Ihhh", 6, 0, 1, TPB) + b"MTrk"
+                     + struct.pack(">I", len(track)) + track)  # fmt: skip
+    with pytest.raises(MidiFileError, match=r"tempo event of 0 microseconds per beat at 0\.100 s"):
+        load_midi(path)
