@@ -49,7 +49,7 @@ $(VALIDATOR): | apt
 $(BLENDER): | apt
 	@if command -v $(BPY_PYTHON) >/dev/null 2>&1; then \
 	  { $(BPY_PYTHON) -m venv .cache/blender && \
-	    .cache/blender/bin/python -m pip install --quiet --disable-pip-version-check $(BPY) && \
+	    .cache/blender/bin/python -m pip install -qqq --disable-pip-version-check $(BPY) && \
 	    touch $@; } || \
 	  echo "note: pip could not install $(BPY) into .cache/blender: the Blender import test will skip"; \
 	else echo "note: no $(BPY_PYTHON) for $(BPY): the Blender import test will skip"; fi
