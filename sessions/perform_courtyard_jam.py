@@ -55,6 +55,7 @@ The same seed gives the same performance up to the real-time scheduling (a JACK 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -70,7 +71,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
-from rhycap_live.live.ports import quiet_stderr
+from rhycap_live.live.jack_server import JackStartError, dummy_server
 
 REPO = Path(__file__).resolve().parents[1]
 STAGE = REPO / "plays" / "stages" / "courtyard.toml"
@@ -252,20 +253,6 @@ def _rtmidi() -> Any:
     return rtmidi
 
 
-def jack_up(server: subprocess.Popen[bytes], timeout: float = 10.0) -> bool:
-    """Whether a client can reach the server within ``timeout`` seconds (while it runs)."""
-    rtmidi = _rtmidi()
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and server.poll() is None:
-        try:
-            with quiet_stderr():
-                rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "probe").delete()
-            return True
-        except Exception:
-            time.sleep(0.2)
-    return False
-
-
 def open_sender(port: str, timeout: float = 20.0) -> Any:
     """An rtmidi output connected to the show's virtual input ``port``."""
     rtmidi = _rtmidi()
@@ -395,9 +382,7 @@ def record_take(jackd: str, hits: list[Hit], seed: int, folder: Path, trace: boo
     """One take in ``folder`` (the recording, its journal, the JACK log and with ``trace``
     the show's trace ``live.jsonl``): a fresh JACK server and show, the performance, the
     checks."""
-    name = f"courtyard-jam-{os.getpid()}-{folder.name}"
-    os.environ["JACK_DEFAULT_SERVER"] = name  # this process's rtmidi clients, and the show's
-    os.environ["JACK_NO_START_SERVER"] = "1"
+    name = f"courtyard-jam-{os.getpid()}-{folder.name}"  # selected in os.environ for the show
     record = folder / "courtyard_jam.mid"
     journal = folder / "courtyard_jam.mid.journal"
     seconds = BARS * BAR + 20.0  # the safety net: SIGINT normally ends the show first
@@ -423,16 +408,12 @@ def record_take(jackd: str, hits: list[Hit], seed: int, folder: Path, trace: boo
     if trace:
         command += ["--trace", str(folder / "live.jsonl")]
     show: subprocess.Popen[str] | None = None
-    with (folder / "jackd.log").open("w") as jack_log:
-        server = subprocess.Popen(
-            [jackd, "-S", "-r", "-n", name, "-d", "dummy", "-r", "48000", "-p", "64"],
-            stdout=jack_log,
-            stderr=subprocess.STDOUT,
-        )
+    with (folder / "jackd.log").open("w") as jack_log, contextlib.ExitStack() as stack:
         try:
-            if not jack_up(server):
-                jack_log.flush()
-                raise TakeError(f"jackd did not start: {(folder / 'jackd.log').read_text()[-300:]}")
+            stack.enter_context(dummy_server(jackd, name, jack_log, attempts=(("-S", "-r"),)))
+        except JackStartError as err:
+            raise TakeError(str(err)) from None
+        try:
             show = subprocess.Popen(
                 command, cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
             )
@@ -478,9 +459,6 @@ def record_take(jackd: str, hits: list[Hit], seed: int, folder: Path, trace: boo
             if show is not None and show.poll() is None:
                 show.kill()
                 show.wait(timeout=10)
-            if server.poll() is None:
-                server.terminate()
-                server.wait(timeout=10)
 
 
 def main(argv: list[str] | None = None) -> int:

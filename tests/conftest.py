@@ -7,11 +7,11 @@ a skip is a failure instead.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import subprocess
 import sys
-import time
 from collections.abc import Iterator
 
 import pytest
@@ -25,50 +25,23 @@ def _missing(reason: str) -> None:
     pytest.skip(reason)
 
 
-def _jack_up(server: subprocess.Popen[bytes]) -> bool:
-    """Whether a client can reach the server within 10 s (while it runs)."""
-    import rtmidi
-
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and server.poll() is None:
-        try:
-            rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "probe").delete()
-            return True
-        except Exception:
-            time.sleep(0.2)
-    return False
-
-
 @pytest.fixture(scope="session")
 def jack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
-    """A JACK server with the dummy driver; yields the environment that selects it."""
+    """A JACK server with the dummy driver; yields the environment that selects it. It leaves
+    nothing in /dev/shm, also when a test fails or the run is killed (``dummy_server``)."""
+    from rhycap_live.live.jack_server import JackStartError, dummy_server
+
     jackd = shutil.which("jackd")
     if jackd is None:
         _missing("no JACK server: install it with `apt-get install jackd2` (make test does)")
     name = f"rhycap-test-{os.getpid()}"
     log = tmp_path_factory.mktemp("jack") / "jackd.log"
-    log_file = log.open("w")
-    env = {**os.environ, "JACK_DEFAULT_SERVER": name, "JACK_NO_START_SERVER": "1"}
-    os.environ["JACK_DEFAULT_SERVER"] = name
-    server = None
-    try:
-        # realtime first; a container that refuses realtime scheduling gets "-r" (no RT)
-        for realtime in ([], ["-r"]):
-            server = subprocess.Popen([jackd, *realtime, "-n", name, "-d", "dummy",
-                                       "-r", "48000", "-p", "64"],
-                                      stdout=log_file, stderr=subprocess.STDOUT)  # fmt: skip
-            if _jack_up(server):
-                break
-            server.terminate()
-            server.wait(timeout=10)
-        else:
-            _missing(f"the JACK server did not start: {log.read_text()[-300:]}")
-        yield env
-    finally:
-        if server is not None and server.poll() is None:
-            server.terminate()
-            server.wait(timeout=10)
-        log_file.close()
+    with log.open("w") as log_file, contextlib.ExitStack() as stack:
+        try:
+            stack.enter_context(dummy_server(jackd, name, log_file))
+        except JackStartError as err:
+            _missing(str(err))
+        yield {**os.environ, "JACK_DEFAULT_SERVER": name, "JACK_NO_START_SERVER": "1"}
 
 
 _GL_PROBE = (
