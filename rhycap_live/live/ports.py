@@ -70,20 +70,27 @@ def pick_api(name: str | None) -> tuple[str, int]:
             )
         return name, APIS[name]
     for candidate in names:
-        if candidate == "alsa" and not Path("/dev/snd/seq").exists():
-            continue  # no sequencer: probing would only make libasound complain on stderr
-        with quiet_stderr():  # libjack and libasound report a failed probe on stderr
-            try:
-                rtmidi.MidiIn(APIS[candidate], "rhycap-live probe").delete()
-            except (SystemError, RuntimeError, rtmidi.RtMidiError):
-                continue
-        return candidate, APIS[candidate]
+        if api_problem(candidate) is None:
+            return candidate, APIS[candidate]
     raise PortError(
         "--midi-api",
         "",
         "no MIDI system works here (start a JACK server, or "
         "load the ALSA sequencer: modprobe snd-seq)",
     )
+
+
+def api_problem(name: str) -> str | None:
+    """Why a client of the compiled API ``name`` does not open here, or None when it opens
+    (JACK opens only where a JACK server runs)."""
+    if name == "alsa" and not Path("/dev/snd/seq").exists():
+        return "no ALSA sequencer (/dev/snd/seq)"  # probing would only make libasound complain
+    with quiet_stderr():  # libjack and libasound report a failed probe on stderr
+        try:
+            rtmidi.MidiIn(APIS[name], "rhycap-live probe").delete()
+        except (SystemError, RuntimeError, rtmidi.RtMidiError) as err:
+            return str(err) or type(err).__name__
+    return None
 
 
 @contextlib.contextmanager

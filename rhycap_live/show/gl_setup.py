@@ -32,13 +32,24 @@ def use_headless(headless: bool) -> None:
 INSTALL_HINT = "install Mesa's EGL (apt-get install libegl1 libgl1-mesa-dri)"
 
 
+def gl_strings() -> tuple[str, str]:
+    """``GL_VERSION`` and ``GL_RENDERER`` of a hidden 16x16 window, headless or on the
+    display as ``use_headless`` chose; raises what pyglet raises where OpenGL does not start."""
+    import pyglet.window
+
+    window = pyglet.window.Window(16, 16, visible=False)
+    try:
+        info = window.context.get_info()
+        return info.get_version_string(), info.get_renderer()
+    finally:
+        window.close()
+
+
 def headless_gl_problem() -> str | None:
     """Why headless OpenGL does not start here (after ``use_headless(True)``), or None
     when a hidden EGL window opens."""
     try:
-        import pyglet.window
-
-        pyglet.window.Window(16, 16, visible=False).close()
+        gl_strings()
     except Exception as err:  # pyglet raises several kinds; all mean no GL here
         return str(err) or type(err).__name__
     return None
