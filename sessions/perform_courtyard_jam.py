@@ -382,7 +382,9 @@ def record_take(jackd: str, hits: list[Hit], seed: int, folder: Path, trace: boo
     """One take in ``folder`` (the recording, its journal, the JACK log and with ``trace``
     the show's trace ``live.jsonl``): a fresh JACK server and show, the performance, the
     checks."""
-    name = f"courtyard-jam-{os.getpid()}-{folder.name}"  # selected in os.environ for the show
+    name = f"courtyard-jam-{os.getpid()}-{folder.name}"
+    os.environ["JACK_DEFAULT_SERVER"] = name  # this process's rtmidi clients, and the show's
+    os.environ["JACK_NO_START_SERVER"] = "1"
     record = folder / "courtyard_jam.mid"
     journal = folder / "courtyard_jam.mid.journal"
     seconds = BARS * BAR + 20.0  # the safety net: SIGINT normally ends the show first

@@ -41,6 +41,7 @@ def jack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
             stack.enter_context(dummy_server(jackd, name, log_file))
         except JackStartError as err:
             _missing(str(err))
+        os.environ["JACK_DEFAULT_SERVER"] = name  # the test process's own clients
         yield {**os.environ, "JACK_DEFAULT_SERVER": name, "JACK_NO_START_SERVER": "1"}
 
 

@@ -59,7 +59,7 @@ class Slot:
 
 
 def alive(pid: int) -> bool:
-    """Whether process ``pid`` exists (one of another user counts as alive)."""
+    """Whether process ``pid`` runs (one of another user counts; a zombie does not)."""
     if pid <= 0:
         return False
     try:
@@ -68,6 +68,9 @@ def alive(pid: int) -> bool:
         return False
     except PermissionError:
         return True
+    with contextlib.suppress(OSError, IndexError):  # Linux: "pid (comm) Z ..." is a zombie
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat.rsplit(")", 1)[1].split()[0] != "Z"
     return True
 
 
@@ -128,19 +131,36 @@ def server_files(name: str, shm_dir: Path = SHM_DIR) -> list[Path]:
     )
 
 
+def _entries(data: bytes, hdr_len: int, entry_len: int) -> Iterator[tuple[int, int, str]]:
+    """The registry's segment entries: offset, allocator pid (0: free) and segment name."""
+    for at in range(hdr_len, len(data) - entry_len + 1, entry_len):
+        (allocator,) = struct.unpack_from("<i", data, at + 4)
+        yield at, allocator, _c_string(data[at + _ENTRY_ID : at + entry_len]).lstrip("/")
+
+
+def segments_of(pid: int, shm_dir: Path = SHM_DIR) -> list[str]:
+    """The segment files the registry says process ``pid`` allocated (and that exist)."""
+    reg = _registry(shm_dir)
+    if reg is None:
+        return []
+    return [
+        name
+        for _, allocator, name in _entries(*reg)
+        if allocator == pid and name and (shm_dir / name).exists()
+    ]
+
+
 def _release(shm_dir: Path, slot: Slot) -> list[str]:
     """Free a dead server's registry slot and unlink the segments its jackd allocated."""
     reg = _registry(shm_dir)
     if reg is None:
         return []
-    data, hdr_len, entry_len = reg
+    _, _, entry_len = reg
     removed = []
     with (shm_dir / REGISTRY).open("r+b") as registry:
-        for at in range(hdr_len, len(data) - entry_len + 1, entry_len):
-            (allocator,) = struct.unpack_from("<i", data, at + 4)
+        for at, allocator, segment in _entries(*reg):
             if allocator != slot.pid:
                 continue
-            segment = _c_string(data[at + _ENTRY_ID : at + entry_len]).lstrip("/")
             if segment.startswith("jack-"):
                 with contextlib.suppress(FileNotFoundError):
                     (shm_dir / segment).unlink()
@@ -176,11 +196,10 @@ def _remove_metadata(shm_dir: Path) -> list[str]:
     metadata = shm_dir / f"jack_db-{os.getuid()}"
     if reg is None or not metadata.is_dir():
         return []
-    data, hdr_len, entry_len = reg
+    data = reg[0]
     slots = (_HEADER.size + i * _SLOT for i in range(_MAX_SERVERS))
-    entries = range(hdr_len, len(data) - entry_len + 1, entry_len)
     if any(struct.unpack_from("<i", data, at)[0] for at in slots) or any(
-        struct.unpack_from("<i", data, at + 4)[0] for at in entries
+        allocator for _, allocator, _ in _entries(*reg)
     ):
         return []  # a server (of any user) or a segment is still registered
     if _jackd_runs():  # one starting now may not be registered yet
@@ -239,9 +258,23 @@ def remove_stale(prefixes: Sequence[str] = OUR_PREFIXES, shm_dir: Path = SHM_DIR
     return removed
 
 
-def jack_up(server: subprocess.Popen[Any], timeout: float = 10.0) -> bool:
-    """Whether a client reaches the server (``JACK_DEFAULT_SERVER``) within ``timeout``
-    seconds while it runs."""
+@contextlib.contextmanager
+def selected(name: str) -> Iterator[None]:
+    """This process's JACK clients connect to server ``name`` (and never start one) inside."""
+    saved = {k: os.environ.get(k) for k in ("JACK_DEFAULT_SERVER", "JACK_NO_START_SERVER")}
+    os.environ.update(JACK_DEFAULT_SERVER=name, JACK_NO_START_SERVER="1")
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def jack_up(server: subprocess.Popen[Any], name: str, timeout: float = 10.0) -> bool:
+    """Whether a client reaches server ``name`` within ``timeout`` seconds while it runs."""
     import rtmidi
 
     from .ports import quiet_stderr
@@ -249,7 +282,7 @@ def jack_up(server: subprocess.Popen[Any], timeout: float = 10.0) -> bool:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and server.poll() is None:
         try:
-            with quiet_stderr():
+            with selected(name), quiet_stderr():
                 rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "probe").delete()
             return True
         except Exception:
@@ -296,8 +329,8 @@ def dummy_server(
     attempts: Sequence[Sequence[str]] = ((), ("-r",)),
     timeout: float = 10.0,
 ) -> Iterator[subprocess.Popen[bytes]]:
-    """A running ``jackd -n NAME -d dummy -r 48000 -p 64``, selected for this process's
-    clients (``JACK_DEFAULT_SERVER``, ``JACK_NO_START_SERVER`` in ``os.environ``).
+    """A running ``jackd -n NAME -d dummy -r 48000 -p 64`` (select it for clients with
+    ``JACK_DEFAULT_SERVER=NAME``; ``selected`` does so for this process).
 
     Stale files of earlier servers of ours go first. Each of ``attempts`` (extra jackd options,
     e.g. ``-r`` where realtime scheduling is refused) is tried until a client reaches the
@@ -306,8 +339,6 @@ def dummy_server(
     when this process dies). jackd writes to ``log``.
     """
     remove_stale()
-    os.environ["JACK_DEFAULT_SERVER"] = name
-    os.environ["JACK_NO_START_SERVER"] = "1"
     server = None
     try:
         for options in attempts:
@@ -317,7 +348,7 @@ def dummy_server(
                 stderr=subprocess.STDOUT,
                 preexec_fn=_die_with_parent(),
             )
-            if jack_up(server, timeout):
+            if jack_up(server, name, timeout):
                 break
             stop(server)
             remove_server(name)
