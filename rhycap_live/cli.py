@@ -262,6 +262,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="the video's size (default 960x540)",
     )  # fmt: skip
 
+    doctor = sub.add_parser("doctor", help="what works here: MIDI, JACK, OpenGL, sound, ffmpeg")
+    _add_api_option(doctor)
+    doctor.add_argument(
+        "--timeout", type=_number("--timeout", 0, 600, True), default=20.0, metavar="SECONDS",
+        help="how long a probe may take before it counts as hung (default 20)",
+    )  # fmt: skip
+
     bench = sub.add_parser("bench", help="benchmarks: engine throughput, IK beside ikpy")
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="[engine] [--quick] [--json FILE]")
     return parser
@@ -546,6 +553,14 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_doctor(args: argparse.Namespace) -> int:
+    from .doctor import exit_status, report, run_checks
+
+    checks = run_checks(args.midi_api, args.timeout)
+    print("\n".join(report(checks)))
+    return exit_status(checks)
+
+
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import engine
 
@@ -569,6 +584,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "plot": cmd_plot,
         "demo": cmd_demo,
         "bench": cmd_bench,
+        "doctor": cmd_doctor,
     }
     try:
         return commands[args.command](args)
