@@ -243,6 +243,16 @@ def gl_window_check(answer: Answer | None, machine: Machine) -> Check:
             "run it on the desktop (or export DISPLAY=:0)",
         )
     fix = "apt-get install libgl1 libgl1-mesa-dri" if machine.linux else "update the GPU driver"
+    display = {k: machine.env[k] for k in ("DISPLAY", "WAYLAND_DISPLAY") if machine.env.get(k)}
+    where = " ".join(f"{k}={v}" for k, v in display.items())
+    error = str(answer.get("error", ""))
+    if where and "connect" in error.lower():  # pyglet: 'Cannot connect to "..."'
+        return Check(
+            "OpenGL window",
+            WARN,
+            f"no display at {where} ({error}): no window",
+            "log in to the desktop there, or point DISPLAY at a running X server",
+        )
     return _gl_line("OpenGL window", answer, fix, "window")
 
 

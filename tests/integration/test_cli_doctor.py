@@ -112,3 +112,8 @@ def test_doctor_reports_headless_opengl_and_no_display(headless_gl: None) -> Non
     window = line(run.stdout, "OpenGL window")
     assert window.startswith("warn    OpenGL window    no display (DISPLAY and WAYLAND_DISPLAY")
     assert "--headless" in window
+    # a display named but not there: the window probe runs and fails, and says so
+    gone = doctor({**env, "DISPLAY": ":87"})
+    window = line(gone.stdout, "OpenGL window")
+    assert window.startswith("warn    OpenGL window    no display at DISPLAY=:87 (Cannot ")
+    assert "no window; fix: " in window

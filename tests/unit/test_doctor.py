@@ -131,6 +131,15 @@ def test_no_display_names_the_headless_way() -> None:
     )
 
 
+def test_a_display_that_is_not_there_is_named() -> None:
+    machine = Machine(platform="linux", env={"DISPLAY": ":3"})
+    check = doctor.gl_window_check({"error": 'Cannot connect to "None"'}, machine)
+    assert check.status == WARN and check.detail.startswith("no display at DISPLAY=:3")
+    other = doctor.gl_window_check({"error": "GLXBadFBConfig"}, machine)
+    assert other.detail.startswith("does not start (GLXBadFBConfig)")
+    assert other.fix == "apt-get install libgl1 libgl1-mesa-dri"
+
+
 def test_audio_silent_driver_is_a_warning_with_the_reason() -> None:
     assert doctor.audio_check({"driver": "PulseAudioDriver", "tried": {}}, LINUX).status == OK
     silent = {"driver": "SilentDriver", "tried": {"pulse": 'Library "pulse" not found.'}}
