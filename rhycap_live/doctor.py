@@ -77,6 +77,11 @@ class Machine:
         """The server JACK clients connect to here."""
         return self.env.get("JACK_DEFAULT_SERVER") or "default"
 
+    @property
+    def other_jack_servers(self) -> list[str]:
+        """JACK servers running here that are not the one clients connect to."""
+        return [s for s in self.jack_servers if s != self.jack_server]
+
 
 # ---------------------------------------------------------------- the checks
 
@@ -86,9 +91,10 @@ def _jack_fix(machine: Machine) -> str:
     start = JACK_START.format(name=name or "show")
     if name is None:
         start += " export JACK_DEFAULT_SERVER=show"
-    others = [s for s in machine.jack_servers if s != machine.jack_server]
+    others = machine.other_jack_servers
     if others:
-        return f"export JACK_DEFAULT_SERVER={others[0]}  (or start yours: {start})"
+        use = f"export JACK_DEFAULT_SERVER={others[0]}"
+        return use if name is None else f"{use}  (or start yours: {start})"
     if machine.jackd is None:
         install = "brew install jack" if machine.macos else "apt-get install jackd2"
         return f"{install}, then: {start}"
@@ -111,7 +117,7 @@ def _api_line(api: str, problem: str | None, machine: Machine) -> Check:
         server = f'JACK server "{machine.jack_server}"'
         if problem is None:
             return Check(name, OK, f"{server} runs")
-        others = [s for s in machine.jack_servers if s != machine.jack_server]
+        others = machine.other_jack_servers
         seen = f"; running here: {', '.join(others)}" if others else ""
         return Check(name, WARN, f"no {server} runs{seen}", _jack_fix(machine))
     if problem is None:

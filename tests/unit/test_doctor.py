@@ -70,7 +70,12 @@ def test_another_running_server_is_named_in_the_fix() -> None:
     machine = Machine(platform="linux", env={"JACK_DEFAULT_SERVER": "gig"}, jack_servers=("show",))
     jack = by_name(doctor.midi_checks(midi(jack=NOT_RUNNING), machine))["MIDI jack"]
     assert "running here: show" in jack.detail
-    assert jack.fix.startswith("export JACK_DEFAULT_SERVER=show")
+    assert jack.fix == (
+        "export JACK_DEFAULT_SERVER=show  (or start yours: jackd -n gig -d dummy -r 48000 -p 64 &)"
+    )
+    unset = Machine(platform="linux", env={}, jack_servers=("show",))
+    fix = by_name(doctor.midi_checks(midi(jack=NOT_RUNNING), unset))["MIDI jack"].fix
+    assert fix == "export JACK_DEFAULT_SERVER=show"
 
 
 @pytest.mark.parametrize(
