@@ -258,35 +258,32 @@ def remove_stale(prefixes: Sequence[str] = OUR_PREFIXES, shm_dir: Path = SHM_DIR
     return removed
 
 
-@contextlib.contextmanager
-def selected(name: str) -> Iterator[None]:
-    """This process's JACK clients connect to server ``name`` (and never start one) inside."""
-    saved = {k: os.environ.get(k) for k in ("JACK_DEFAULT_SERVER", "JACK_NO_START_SERVER")}
-    os.environ.update(JACK_DEFAULT_SERVER=name, JACK_NO_START_SERVER="1")
-    try:
-        yield
-    finally:
-        for key, value in saved.items():
-            if value is None:
-                os.environ.pop(key, None)
-            else:
-                os.environ[key] = value
+#: A JACK client that opens and closes (exit status 0 when the server answers).
+_PROBE = "import rtmidi; rtmidi.MidiOut(rtmidi.API_UNIX_JACK, 'probe').delete()"
 
 
 def jack_up(server: subprocess.Popen[Any], name: str, timeout: float = 10.0) -> bool:
-    """Whether a client reaches server ``name`` within ``timeout`` seconds while it runs."""
-    import rtmidi
+    """Whether a client reaches server ``name`` within ``timeout`` seconds while it runs.
 
-    from .ports import quiet_stderr
-
+    The client runs in a child process: libjack cannot hold clients of two servers in one
+    process (the second one crashes it, measured with jackd 1.9.21), and the caller may
+    have a client of another server open.
+    """
+    env = {**os.environ, "JACK_DEFAULT_SERVER": name, "JACK_NO_START_SERVER": "1"}
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and server.poll() is None:
         try:
-            with selected(name), quiet_stderr():
-                rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "probe").delete()
+            probe = subprocess.run(
+                [sys.executable, "-c", _PROBE],
+                env=env,
+                capture_output=True,
+                timeout=max(1.0, deadline - time.monotonic()),
+            )
+        except subprocess.TimeoutExpired:
+            return False
+        if probe.returncode == 0:
             return True
-        except Exception:
-            time.sleep(0.2)
+        time.sleep(0.2)
     return False
 
 
@@ -329,8 +326,8 @@ def dummy_server(
     attempts: Sequence[Sequence[str]] = ((), ("-r",)),
     timeout: float = 10.0,
 ) -> Iterator[subprocess.Popen[bytes]]:
-    """A running ``jackd -n NAME -d dummy -r 48000 -p 64`` (select it for clients with
-    ``JACK_DEFAULT_SERVER=NAME``; ``selected`` does so for this process).
+    """A running ``jackd -n NAME -d dummy -r 48000 -p 64`` (clients select it with
+    ``JACK_DEFAULT_SERVER=NAME``; one process can hold clients of one server only).
 
     Stale files of earlier servers of ours go first. Each of ``attempts`` (extra jackd options,
     e.g. ``-r`` where realtime scheduling is refused) is tried until a client reaches the

@@ -22,7 +22,6 @@ from rhycap_live.live.jack_server import (
     jack_up,
     registered,
     segments_of,
-    selected,
     server_files,
 )
 
@@ -37,6 +36,16 @@ def _jackd() -> str:
     if not jack_server.SHM_DIR.is_dir():
         _missing(f"no {jack_server.SHM_DIR}: jackd2 keeps its files elsewhere here")
     return jackd
+
+
+#: A JACK client with a virtual port that waits until it is killed.
+CLIENT = """
+import sys, time, rtmidi
+client = rtmidi.MidiIn(rtmidi.API_UNIX_JACK, "rhycap-test-client")
+client.open_virtual_port("leftover")
+print("open", flush=True)
+time.sleep(60)
+"""
 
 
 def _dead_pid() -> int:
@@ -55,19 +64,26 @@ def test_a_killed_servers_files_slot_and_segments_are_removed(tmp_path: Path) ->
             stdout=log,
             stderr=subprocess.STDOUT,
         )
+    client = None
     try:
         assert jack_up(server, name), (tmp_path / "jackd.log").read_text()
-        import rtmidi
-
-        with selected(name):
-            client = rtmidi.MidiIn(rtmidi.API_UNIX_JACK, "rhycap-test-client")
-        client.open_virtual_port("leftover")
+        # the client in a child: libjack crashes a process with clients of two servers
+        client = subprocess.Popen(
+            [sys.executable, "-c", CLIENT],
+            env={**os.environ, "JACK_DEFAULT_SERVER": name, "JACK_NO_START_SERVER": "1"},
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        assert client.stdout is not None and client.stdout.readline() == "open\n"
         assert jack_server.remove_server(name) == []  # running: nothing is touched
         assert server_files(name)
     finally:
         server.kill()
         server.wait(timeout=10)
-    client.delete()
+        if client is not None:
+            client.kill()
+            client.communicate(timeout=10)
     # what kill -9 leaves: socket, semaphores (one per client), its slot, its segments
     left = [p.name for p in server_files(name)]
     assert f"jack_sem.{os.getuid()}_{name}_rhycap-test-client" in left
