@@ -5,7 +5,8 @@ jackd2 (1.9, Linux) keeps its files in ``/dev/shm``: per server ``jack_<name>_<u
 (the socket clients connect to) and ``jack_sem.<uid>_<name>_<client>`` (one semaphore per
 client); per user the segments ``jack-<uid>-<index>`` (the engine's is about 100 MB), the
 metadata folder ``jack_db-<uid>`` and the registry ``jack-shm-registry``. A server that stops
-cleanly removes all but the registry. A killed one leaves everything, and its slot in the
+cleanly removes all but the registry and the semaphores of clients still connected. A killed
+one leaves everything, and its slot in the
 registry: the registry holds 8 servers, and jackd only reclaims a dead slot for a new server
 of the same name, so after eight killed servers with distinct names every new one fails with
 "Too many servers already active".
@@ -287,7 +288,7 @@ def jack_up(server: subprocess.Popen[Any], name: str, timeout: float = 10.0) -> 
     return False
 
 
-def _die_with_parent() -> Callable[[], None] | None:
+def die_with_parent() -> Callable[[], None] | None:
     """A ``preexec_fn`` that has Linux send the child SIGTERM when this process dies (so a
     killed test run's server still stops cleanly); None elsewhere."""
     if not sys.platform.startswith("linux"):
@@ -343,7 +344,7 @@ def dummy_server(
                 [jackd, *options, "-n", name, "-d", "dummy", "-r", "48000", "-p", "64"],
                 stdout=log,
                 stderr=subprocess.STDOUT,
-                preexec_fn=_die_with_parent(),
+                preexec_fn=die_with_parent(),
             )
             if jack_up(server, name, timeout):
                 break

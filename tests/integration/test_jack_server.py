@@ -63,6 +63,7 @@ def test_a_killed_servers_files_slot_and_segments_are_removed(tmp_path: Path) ->
             [jackd, "-r", "-n", name, "-d", "dummy", "-r", "48000", "-p", "64"],
             stdout=log,
             stderr=subprocess.STDOUT,
+            preexec_fn=jack_server.die_with_parent(),  # no orphan if this test crashes
         )
     client = None
     try:
