@@ -28,7 +28,8 @@ def _missing(reason: str) -> None:
 @pytest.fixture(scope="session")
 def jack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
     """A JACK server with the dummy driver; yields the environment that selects it. It leaves
-    nothing in /dev/shm, also when a test fails or the run is killed (``dummy_server``)."""
+    none of its files in /dev/shm, also when a test fails or the run is killed, and clears
+    what killed runs left before it starts (``dummy_server``)."""
     from rhycap_live.live.jack_server import JackStartError, dummy_server
 
     jackd = shutil.which("jackd")
