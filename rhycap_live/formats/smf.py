@@ -100,6 +100,9 @@ def load_midi(path: str | Path) -> Recording:
         raise MidiFileError(source, "", "is a directory, not a MIDI file") from None
     except Exception as err:  # mido's reader fails in many ways on damaged files
         reason = str(err) or type(err).__name__
+        if isinstance(err, EOFError):  # mido says only "EOFError"
+            size = Path(source).stat().st_size
+            reason = f"it ends mid-chunk after {size} bytes (cut off, or not a MIDI file)"
         raise MidiFileError(source, "", f"not a readable Standard MIDI File: {reason}") from None
     if not tempos or tempos[0][0] > 0.0:
         tempos.insert(0, (0.0, DEFAULT_BPM))

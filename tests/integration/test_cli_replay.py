@@ -71,6 +71,7 @@ def test_a_truncated_recording_is_reported(session: Path, tmp_path: Path) -> Non
     result = run_cli("replay", cut, "--headless")
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
+    assert "ends mid-chunk after 60 bytes (cut off" in result.stderr
 
 
 def test_missing_file_and_bad_mapping(session: Path, tmp_path: Path) -> None:
