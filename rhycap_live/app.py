@@ -201,7 +201,8 @@ def run_plays(
     if view is None:
         return run_frames(director, stage, run_for, options, header, None)
     bpm = options.settings.tempo_bpm or (plays[0].tempo_bpm if plays else 100.0)
-    conductor = Conductor(Mapping("keyboard"), director.lions, bpm, "play")
+    accent = options.settings.accent
+    conductor = Conductor(Mapping("keyboard"), director.lions, bpm, "play", accent=accent)
     conductor.busy = director.busy_until
 
     def feed(t: float) -> tuple[list[HitRecord], list[Command]]:
@@ -228,7 +229,9 @@ def replay(
     stage = resolve_stage(options, []) or OPEN_STAGE
     director = build_director(stage)
     first_bpm = options.settings.tempo_bpm or recording.tempos[0][1]
-    conductor = Conductor(mapping, director.lions, first_bpm, "file", load_phrases(mapping))
+    phrases = load_phrases(mapping)
+    accent = options.settings.accent
+    conductor = Conductor(mapping, director.lions, first_bpm, "file", phrases, accent)
     conductor.busy = director.busy_until
     if options.settings.tempo_bpm is None:  # else --tempo: a free grid that taps move
         conductor.follow_tempo_map(recording.tempos, "file")

@@ -100,6 +100,12 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         help="run-time timing 0..1 (0 fluent, 1 fully anticipated)",
     )
     p.add_argument(
+        "--accent",
+        type=_number("--accent", 0, 1),
+        metavar="R",
+        help="how big a drum hit's instant accent is, 0 (off) .. 1 (default 0.6)",
+    )
+    p.add_argument(
         "--fps",
         type=_number("--fps", 0, 1000, True),
         default=60.0,
@@ -328,7 +334,9 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     from .formats.stage import load_stage
 
     return RunOptions(
-        settings=PlaySettings(tempo_bpm=args.tempo, ex=args.ex, timing=args.timing),
+        settings=PlaySettings(
+            tempo_bpm=args.tempo, ex=args.ex, timing=args.timing, accent=args.accent
+        ),
         fps=args.fps,
         seconds=args.seconds,
         trace=args.trace,

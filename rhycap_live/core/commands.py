@@ -51,6 +51,8 @@ class PlaySettings:
     tempo_bpm: float | None = None
     ex: float | None = None
     timing: float | None = None
+    #: ``--accent``: how big the drum hits' accents are, 0 (off) .. 1 (None: the default).
+    accent: float | None = None
 
 
 def play_seconds(play: Play, settings: PlaySettings) -> float:
@@ -117,7 +119,22 @@ class GoalCommand:
     direction: str | None = None
 
 
-Command = ActionCommand | GoalCommand
+@dataclass(frozen=True)
+class AccentCommand:
+    """A hit's accent on lion ``lion`` from time ``t`` seconds (the hit's own time, not
+    its grid line): ``kind`` an index of ``core.accent.KINDS``, ``amplitude`` 0..1,
+    lasting ``decay`` seconds; ``sign`` -1 mirrors it (left/right)."""
+
+    t: float
+    lion: int
+    kind: int
+    amplitude: float
+    decay: float
+    sign: float = 1.0
+    source: str = "midi"
+
+
+Command = ActionCommand | GoalCommand | AccentCommand
 
 
 def beats_to_seconds(plays: Iterable[Play], settings: PlaySettings, beat: float) -> float:

@@ -19,10 +19,19 @@ from collections.abc import Callable, Sequence
 from collections.abc import Mapping as MappingABC
 from dataclasses import dataclass, field
 
-from .commands import ActionCommand, Command, GoalCommand, PlaySettings, play_commands
+from . import accent as ac
+from .commands import (
+    AccentCommand,
+    ActionCommand,
+    Command,
+    GoalCommand,
+    PlaySettings,
+    play_commands,
+)
 from .events import MidiEvent
-from .mapping import Binding, Mapping
+from .mapping import Binding, Mapping, accent_kind
 from .quantiser import Quantiser, Scheduled
+from .rhythm import sixteenth_seconds
 from .script import ActionCode, ActionKind, Play
 from .tempo import ClockFollower, FreeGrid, TapTempo
 
@@ -47,13 +56,16 @@ class HitRecord:
 @dataclass
 class LionState:
     """What the drummer has set for one lion: the stance form of the next steps, the next
-    stance leg, a pending accent, and the run-time exaggeration and timing."""
+    stance leg, a pending accent, the run-time exaggeration and timing, and the size of
+    the hits' accents (``accent_level`` 0..1, 0 off) and the side the next one leans to."""
 
     form: int = 1
     right_next: bool = True
     accent: bool = False
     ex: float = 0.5
     timing: float = 0.5
+    accent_level: float = ac.DEFAULT_LEVEL
+    accent_left: bool = True
 
 
 @dataclass
@@ -74,6 +86,7 @@ class Conductor:
         tempo_source: what ``bpm`` came from (``fixed``, ``play``, ``file``).
         phrases: play files a ``phrase`` pad may start, loaded by the caller (a file that
             failed to load maps to its error message, reported when the pad is hit).
+        accent: the size of every lion's hit accents, 0 (off) .. 1 (None: the default).
     """
 
     def __init__(
@@ -83,6 +96,7 @@ class Conductor:
         bpm: float,
         tempo_source: str = "fixed",
         phrases: MappingABC[str, Play | str] | None = None,
+        accent: float | None = None,
     ) -> None:
         self.mapping = mapping
         self.lions = lions
@@ -91,7 +105,8 @@ class Conductor:
         self.taps = TapTempo()
         self.tempo_source = tempo_source
         self.phrases = dict(phrases or {})
-        self.state = [LionState() for _ in range(lions)]
+        level = ac.DEFAULT_LEVEL if accent is None else min(max(accent, 0.0), 1.0)
+        self.state = [LionState(accent_level=level) for _ in range(lions)]
         self._slots: dict[tuple[int, ActionKind], _Slot] = {}
         self._ready: list[Command] = []
         #: Messages for the screen (a missing phrase, an unrouted lion), oldest first;
@@ -220,6 +235,7 @@ class Conductor:
 
     def _note(self, event: MidiEvent, b: Binding, lion: int, source: str = "midi") -> None:
         state = self.state[lion]
+        self._accent(event, b, lion, source)
         if b.command == "step":
             side = 1 if state.right_next else 2
             state.right_next = not state.right_next
@@ -236,6 +252,20 @@ class Conductor:
             self._ready.append(GoalCommand(event.t, lion, None, source, b.direction))
         elif b.command == "phrase":
             self._phrase(event, b, lion)
+
+    def _accent(self, event: MidiEvent, b: Binding, lion: int, source: str) -> None:
+        """The hit's accent, handed over with the next ``due`` at the hit's own time (not
+        its grid line): sized by the velocity, the lion's level and the pad's ``accent``,
+        shaped by the pad's kind; tips and shakes lean to alternate sides."""
+        state = self.state[lion]
+        size = state.accent_level * b.accent * ac.velocity_gain(event.velocity)
+        if size <= 0.0:
+            return
+        decay = ac.DECAY_SIXTEENTHS * sixteenth_seconds(self.grid.bpm(event.t))
+        sign = 1.0 if state.accent_left else -1.0
+        state.accent_left = not state.accent_left
+        kind = ac.kind_index(accent_kind(b))
+        self._ready.append(AccentCommand(event.t, lion, kind, size, decay, sign, source))
 
     def _tap(self, t: float) -> None:
         """A tap at ``t``: the free grid's tempo from the fourth tap of a count on, unless a

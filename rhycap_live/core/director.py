@@ -9,7 +9,8 @@ dancers, ``J = 15`` joints; ``Frame.poses.positions (N, J, 3)`` metres, ``Frame.
 unit ``(x, z)``.
 
 Stance actions drive both dancers of a lion (same forms and stance legs; the head leads, the
-tail follows); gestures drive the head dancer's arms relative to his lower body.
+tail follows); gestures drive the head dancer's arms relative to his lower body. A hit's
+accent (``core.accent``) is layered on the pose from the hit's own time, not quantised.
 """
 
 from __future__ import annotations
@@ -17,16 +18,17 @@ from __future__ import annotations
 import heapq
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import behaviours
 from . import keypose as kp
+from .accent import AccentState, accented_upper
 from .action_graph import GESTURE_GRAPH, STANCE_GRAPH, Node
 from .body import Body, adult
-from .commands import ActionCommand, Command, GoalCommand
+from .commands import AccentCommand, ActionCommand, Command, GoalCommand
 from .navigation import DEFAULT_FINALE, Navigator, PlanRecord
 from .pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseBatch, PoseSolver
 from .posers import GESTURE_POSERS, STANCE_POSERS, GestureContext, StepContext
@@ -161,6 +163,8 @@ class Director:
         self._homes = [(s.x, s.z) for s in starts]
         self._plans: list[PlanRecord] = []
         self._busy: dict[tuple[int, str], float] = {}
+        #: The hits' accents running on each lion (layered on the pose in ``advance``).
+        self.accents = AccentState(self.lions)
         #: Commands that came while their dancer was busy with an action of their kind.
         self.skipped: list[ActionCommand] = []
         if navigator is not None:
@@ -185,7 +189,8 @@ class Director:
     def upcoming(self, until: float) -> list[Command]:
         """The queued commands due by ``until`` seconds, in time order (what the show's lane
         draws ahead of the beat; the queue is not changed)."""
-        return [c for _, _, c in sorted(e for e in self._queue if e[0] <= until)]
+        queued = sorted(e for e in self._queue if e[0] <= until)
+        return [c for _, _, c in queued if not isinstance(c, AccentCommand)]
 
     def advance(self, t: float) -> Frame:
         """Start the commands due by ``t`` and return the troupe's frame at ``t`` seconds."""
@@ -197,15 +202,32 @@ class Director:
                 cmd = heapq.heappop(self._queue)[2]
                 if isinstance(cmd, GoalCommand):
                     self._goal(cmd)
+                elif isinstance(cmd, AccentCommand):
+                    self.accents.add(cmd.lion, cmd.t, cmd.kind, cmd.amplitude, cmd.decay, cmd.sign)
                 else:
                     batch.append(cmd)
             records.extend(self._start(t_cmd, batch))
         self.t = t
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
-        poses = self.solver.solve(lower, upper)
+        poses = self._accented_poses(t, lower, upper)
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(lower[:, kp.FACING]), tuple(records), plans)
+
+    def _accented_poses(self, t: float, lower: Array, upper: Array) -> PoseBatch:
+        """The troupe's poses at ``t`` with the running accents layered on: the head
+        dancers' upper key poses and the tail dancers' chests (the timelines, and so every
+        later action, stay as they were), and the faces in ``PoseBatch.face``."""
+        accent = self.accents.evaluate(t)
+        heads = 2 * np.arange(self.lions)
+        upper = upper.copy()
+        upper[heads] = accented_upper(upper[heads], accent.upper)
+        bend = np.zeros(len(self.dancers))
+        bend[heads + 1] = accent.tail
+        poses = self.solver.solve(lower, upper, bend)
+        face = np.zeros((len(self.dancers), accent.face.shape[1]))
+        face[heads] = accent.face
+        return replace(poses, face=face)
 
     def busy_until(self, lion: int, kind: str) -> float:
         """When ``lion``'s current action of ``kind`` ends (seconds; -inf if none yet)."""

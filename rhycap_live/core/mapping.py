@@ -38,6 +38,11 @@ Velocity curves map a note-on velocity 1..127 to the action's exaggeration 0..1 
 already exaggerates), ``hard`` (v/127)^2 (only hard hits exaggerate), ``fixed`` always 0.5
 (velocity ignored); a mapping may define more as points (:class:`Curve`).
 
+Every mapped note also gives the lion an immediate accent (``core.accent``): its kind
+comes from the command (:func:`accent_kind`: ``step`` a nod, ``gesture`` a jaw snap,
+``gesture 4`` and ``accent`` a shake, ``stance`` an ear flick), its size from the velocity;
+a binding's ``accent`` (0..1, 0 off) scales it and ``accent_kind`` changes its kind.
+
 Routing: a :class:`Route` matches events by port (a case-insensitive substring of the
 port's name) and/or MIDI channel, and sends them to a lion; a route may carry bindings of
 its own, which beat the mapping's general ones. Pure: no I/O, no clock.
@@ -52,6 +57,7 @@ from typing import Literal
 
 import numpy as np
 
+from .accent import KINDS
 from .events import MidiEvent
 from .script import BEAT_TRACKS
 
@@ -73,6 +79,7 @@ __all__ = [
     "Input",
     "Mapping",
     "Route",
+    "accent_kind",
     "command_names",
     "parse_command",
     "velocity_exaggeration",
@@ -131,8 +138,9 @@ class ArgSpec:
 @dataclass(frozen=True)
 class CommandSpec:
     """A command: where it may be bound, its arguments in order, its default duration in
-    sixteenths (0: it takes no time and has no duration argument) and whether the note's
-    velocity sets the exaggeration of the action it starts (then ``curve=`` is allowed)."""
+    sixteenths (0: it takes no time and has no duration argument), whether the note's
+    velocity sets the exaggeration of the action it starts (then ``curve=`` is allowed)
+    and the kind of accent (``core.accent.KINDS``) a hit of it gives by default."""
 
     name: str
     input: Input
@@ -140,6 +148,7 @@ class CommandSpec:
     args: tuple[ArgSpec, ...] = ()
     duration: int = 0
     velocity: bool = False
+    accent: str = "nod"
 
     @property
     def usage(self) -> str:
@@ -163,7 +172,13 @@ COMMANDS: dict[str, CommandSpec] = {
             duration=4,
             velocity=True,
         ),
-        CommandSpec("stance", "note", "choose the form (AS1..AS5) of the next steps", (_FORM,)),
+        CommandSpec(
+            "stance",
+            "note",
+            "choose the form (AS1..AS5) of the next steps",
+            (_FORM,),
+            accent="ear",
+        ),
         CommandSpec(
             "gesture",
             "note",
@@ -171,13 +186,20 @@ COMMANDS: dict[str, CommandSpec] = {
             (_FORM, ArgSpec("FACING", "facing", required=False), _DURATION),
             duration=4,
             velocity=True,
+            accent="jaw",
         ),
-        CommandSpec("accent", "note", "the next action at full exaggeration"),
+        CommandSpec("accent", "note", "the next action at full exaggeration", accent="shake"),
         CommandSpec("tap", "note", "tap tempo"),
         CommandSpec(
-            "phrase", "note", "start the play FILE at the next bar", (ArgSpec("FILE", "file"),)
+            "phrase",
+            "note",
+            "start the play FILE at the next bar",
+            (ArgSpec("FILE", "file"),),
+            accent="shake",
         ),
-        CommandSpec("goal", "note", "move the goal", (ArgSpec("WHERE", "direction"),)),
+        CommandSpec(
+            "goal", "note", "move the goal", (ArgSpec("WHERE", "direction"),), accent="ear"
+        ),
         CommandSpec(
             "timing",
             "control",
@@ -228,6 +250,8 @@ class Binding:
         curve: the velocity curve that sets the action's exaggeration.
         low, high: ``timing``, ``exaggeration``: controller value 0 gives ``low``, 127
             gives ``high``.
+        accent: how big this pad's accents are, 0..1 (0: none), times the lion's level.
+        accent_kind: the kind of accent (``core.accent.KINDS``); None: the command's.
     """
 
     command: str
@@ -240,6 +264,8 @@ class Binding:
     curve: str = DEFAULT_CURVE
     low: float = 0.0
     high: float = 1.0
+    accent: float = 1.0
+    accent_kind: str | None = None
 
     def level(self, value: int) -> float:
         """A controller value 0..127 (clamped) as this binding's level, ``low``..``high``."""
@@ -278,6 +304,23 @@ def velocity_exaggeration(curve: str | Curve, velocity: int) -> float:
     if curve == "fixed":
         return FIXED_EXAGGERATION
     raise ValueError(f"unknown velocity curve {curve!r} (known: {', '.join(BUILTIN_CURVES)})")
+
+
+#: The gesture forms whose hits shake the head instead of snapping the jaw: AG4 shake (the
+#: ride's bow on the shipped kits: a cymbal).
+SHAKING_GESTURES = frozenset({4})
+
+
+def accent_kind(binding: Binding) -> str:
+    """The kind of accent (one of ``core.accent.KINDS``) a hit of ``binding`` gives: its
+    own ``accent_kind``, else its command's (a ``gesture 4`` shakes)."""
+    if binding.accent_kind is not None:
+        return binding.accent_kind
+    if binding.command == "gesture" and binding.form in SHAKING_GESTURES:
+        return "shake"
+    spec = COMMANDS.get(binding.command)
+    kind = spec.accent if spec is not None else KINDS[0]
+    return kind
 
 
 # ---------------------------------------------------------------- routes and the mapping

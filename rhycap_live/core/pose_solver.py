@@ -13,13 +13,14 @@ holds the head dancer's belt.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 
 from . import fk, ik
 from . import keypose as kp
+from .accent import FACE, accented_bend
 from .body import INDEX, LIMBS, Body
 from .rotations import axis_angle, rot_x, rot_y, rot_z
 
@@ -76,6 +77,8 @@ class PoseBatch:
         held_at: ``(N, 3)`` the centre of what the dancer's hands hold: the lion head for a
             carrier, the leader's pelvis (belt) for a follower, metres.
         held_rot: ``(N, 3, 3)`` its orientation (columns: its x left, y up, z forward).
+        face: ``(N, FACE)`` what the hits' accents add to the lion's face (``core.accent``:
+            jaw, flash, ears, 0..1) on a carrier's row; zero elsewhere and without accents.
     """
 
     root: Array
@@ -85,6 +88,14 @@ class PoseBatch:
     clamped: NDArray[np.bool_]
     held_at: Array
     held_rot: Array
+    face: Array = field(default_factory=lambda: np.zeros((0, len(FACE))))
+
+    def face_of(self, rows: NDArray[np.int_]) -> Array:
+        """``(R, FACE)`` the face channels of dancers ``rows`` (zeros when none were set)."""
+        if self.face.shape[0] != self.root.shape[0]:
+            return np.zeros((len(rows), len(FACE)))
+        out: Array = self.face[rows]
+        return out
 
 
 def limb_chains(body: Body, n: int) -> ik.LimbChain:
@@ -138,8 +149,10 @@ class PoseSolver:
         self.carriers = self.leaders < 0
         self.hold_distance = hold_distance
 
-    def solve(self, lower: Array, upper: Array) -> PoseBatch:
-        """Poses of all dancers from their key-pose vectors."""
+    def solve(self, lower: Array, upper: Array, bend: Array | None = None) -> PoseBatch:
+        """Poses of all dancers from their key-pose vectors; ``bend (N,)`` (radians) bends a
+        follower's chest further forward (a hit's accent echoing in the tail dancer's back),
+        kept within his chest's range."""
         body, n = self.body, self.n
         off = body.offsets
         yaw = lower[:, kp.PELVIS_YAW]
@@ -153,6 +166,8 @@ class PoseSolver:
         # back, so that his hands keep hold of the belt.
         gap = np.hypot(*(lower[lead][:, [0, 2]] - lower[:, [0, 2]]).T)
         lean = np.clip(FOLLOW_LEAN * (gap - self.hold_distance), -0.35, 0.45)
+        if bend is not None:
+            lean = lean + accented_bend(self.chest_pitch + lean, bend)
         chest_local = np.where(
             carry, rot_y(0.35 * az) @ rot_x(upper[:, kp.LEAN]), rot_x(self.chest_pitch + lean)
         )
@@ -222,4 +237,5 @@ class PoseSolver:
             local[:, limb.end] = end_local[:, k]
         positions, world = fk.forward(body, root, local)
         clamped = sol.clamped.reshape(n, 4)
-        return PoseBatch(root, local, positions, world, clamped, hold_centre, hold_rot)
+        face = np.zeros((n, len(FACE)))
+        return PoseBatch(root, local, positions, world, clamped, hold_centre, hold_rot, face)

@@ -10,6 +10,7 @@ A mapping is a TOML file (the format is documented in ``mappings/README.md``)::
     [notes]                                # note number 0-127 -> command
     36 = "step"                            # kick: a stance step, 4 sixteenths
     38 = "gesture 1 left 4"                # snare: aim to the left, 4 sixteenths
+    40 = { command = "gesture 2", accent = 0.5, accent_kind = "shake" }  # a pad's accent
     [controls]                             # controller (CC) number 0-127 -> command
     4  = "timing"                          # the hi-hat pedal
     [[route]]                              # optional, any number: events -> a lion
@@ -38,10 +39,11 @@ import re
 from collections.abc import Iterator
 from collections.abc import Mapping as MappingABC
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
+from rhycap_live.core.accent import KINDS as ACCENT_KINDS
 from rhycap_live.core.mapping import (
     BUILTIN_CURVES,
     DEFAULT_CURVE,
@@ -77,6 +79,7 @@ DEFAULT_MAPPING = "general_midi"
 TOP_KEYS = ("name", "reference", "curve", "curves", "notes", "controls", "route", "drums_out")
 ROUTE_KEYS = ("port", "channel", "lion", "notes", "controls")
 DRUMS_OUT_KEYS = (*BEAT_TRACKS, "channel")
+PAD_KEYS = ("command", "accent", "accent_kind")  # a note bound as an inline table
 TABLES = ("curves", "notes", "controls", "drums_out")
 ARRAYS = ("route",)
 MAX_LION = 1023  # lions are numbered 0.. on the stage; more than this is a typo
@@ -309,15 +312,45 @@ def _bindings(
         if number in seen:
             raise at.error(where, f"{what} {number} is bound twice (also as {seen[number]})")
         seen[number] = where
+        pad: MappingABC[str, Any] = {}
+        if isinstance(text, dict) and on == "note":
+            pad = text
+            at.check_keys(pad, PAD_KEYS, where)
+            if "command" not in pad:
+                raise at.error(where, 'needs a command, such as { command = "step", accent = 0.5 }')
+            text = pad["command"]
+            where = f"{where}.command"
         if not isinstance(text, str):
             example = '"step 4"' if on == "note" else '"timing"'
             found = play.type_name(text)
             raise at.error(where, f"must be a command such as {example} (a string), found {found}")
         try:
-            out[number] = parse_command(text, on, curve=context.curve, curves=context.curves)
+            binding = parse_command(text, on, curve=context.curve, curves=context.curves)
         except CommandError as err:
             raise at.error(where, str(err)) from None
+        out[number] = _pad_accent(binding, pad, at, f"{head}.{number_key}")
     return out
+
+
+def _pad_accent(binding: Binding, pad: MappingABC[str, Any], at: _Places, where: str) -> Binding:
+    """``binding`` with the pad's ``accent`` (0..1) and ``accent_kind``, where given."""
+    accent, kind = binding.accent, binding.accent_kind
+    if "accent" in pad:
+        value = pad["accent"]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            found = play.type_name(value)
+            raise at.error(f"{where}.accent", f"must be a number in 0..1, found {found}")
+        if math.isnan(value) or not 0.0 <= value <= 1.0:
+            raise at.error(f"{where}.accent", f"must be in 0..1 (0 turns it off), found {value!r}")
+        accent = float(value)
+    if "accent_kind" in pad:
+        value = pad["accent_kind"]
+        if not isinstance(value, str) or value.lower() not in ACCENT_KINDS:
+            shown = repr(value) if isinstance(value, str) else play.type_name(value)
+            reason = f"must be one of {', '.join(ACCENT_KINDS)}, found {shown}"
+            raise at.error(f"{where}.accent_kind", reason)
+        kind = value.lower()
+    return replace(binding, accent=accent, accent_kind=kind)
 
 
 def _routes(table: MappingABC[str, Any], context: _Context) -> tuple[Route, ...]:

@@ -93,7 +93,9 @@ def run_live(
     stage = resolve_stage(options, plays) or OPEN_STAGE
     director = build_director(stage)
     bpm, source = _tempo(play, options.settings)
-    conductor = Conductor(mapping, director.lions, bpm, source, load_phrases(mapping))
+    phrases = load_phrases(mapping)
+    accent = options.settings.accent
+    conductor = Conductor(mapping, director.lions, bpm, source, phrases, accent)
     conductor.busy = director.busy_until
     # the stage's goal keys on the beats of the starting tempo (a clock may drift from them)
     director.schedule(goal_commands(stage, grid_beat_time(conductor)))

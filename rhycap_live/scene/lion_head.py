@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.accent import FACE_FLASH, FACE_JAW
 from ..core.body import INDEX
 from ..core.pose_solver import PoseBatch
 from ..core.rotations import axis_angle
@@ -651,9 +652,12 @@ def expression(t: float, poses: PoseBatch, heads: NDArray[np.int_]) -> tuple[Arr
     both 0..1 (1 = eyes shut, mouth wide open). Pure: the same time and poses give the same
     answer. Lion ``k`` is the one whose head dancer is row ``heads[k]`` (lion ``heads // 2``
     blinks on its own schedule). The mouth follows :func:`mouth_driver` (as smooth as the
-    dance) and always works a little, so that it is never frozen."""
+    dance) and always works a little, so that it is never frozen. A drum hit's accent
+    (``PoseBatch.face``, ``core.accent``) snaps the jaw open on top of that and flashes the
+    eyelids shut for a moment."""
     h = np.asarray(heads, dtype=np.int_)
-    blink = blink_amount(t, h // 2)
+    face = poses.face_of(h)
+    blink = np.maximum(blink_amount(t, h // 2), face[:, FACE_FLASH])
     chew = 0.5 - 0.5 * np.cos(2 * np.pi * (CHEW_HZ * t + _hash01(h // 2, 3.0)))
     mouth = np.maximum(mouth_driver(poses, h) * (1.0 - CHEW * chew), BREATH * chew)
-    return blink, np.clip(mouth, 0.0, 1.0)
+    return np.clip(blink, 0.0, 1.0), np.clip(mouth + face[:, FACE_JAW], 0.0, 1.0)

@@ -1,0 +1,192 @@
+"""The accent layer: every mapped drum hit marks the lion in the very next frame.
+
+A quantised action waits for its sixteenth line (and for a step in progress); an accent
+does not. It starts at the hit's own time, at full size, and decays to nothing over about a
+sixteenth at the tempo of the hit, layered on whatever action runs. Its shape comes from the
+pad (see :data:`SHAPES`): a **nod** (the kick: the lion head dips, the head dancer's chest
+bows), a **jaw** snap (the snare: the mouth snaps open, the head lifts a little), a **shake**
+(cymbals: the head rolls side to side, the eyes flash), an **ear** flick (toms: the ears
+flick, the head tips one way). The tail dancer's back echoes it, smaller.
+
+It only rotates the upper body: offsets to the lion head's placement (the upper key-pose
+vector, ``core.keypose``: azimuth, elevation, reach, roll, pitch, lean; the head dancer's
+hands follow the head by IK) and a forward bend of the tail dancer's chest. The legs are
+solved from the feet targets alone, so a planted foot never moves, and IK never changes a
+bone's length. The result stays inside :data:`UPPER_LIMITS` (a pose already beyond a limit
+is never pulled further) and the tail's chest inside ``TAIL_BEND_MAX``.
+
+Face channels ``(L, FACE)``: ``jaw`` (added to how open the mouth is, 0..1), ``flash``
+(how far the eyelids snap shut, 0..1), ``ears`` (how far the ears flick, 0..1; for the
+face's own dynamics to draw). Pure and deterministic: the state is a fixed-size array per
+lion (:data:`MAX_ACTIVE` accents; a new one takes the slot of the oldest).
+
+Shapes: ``L`` lions, ``K = MAX_ACTIVE`` slots; times in seconds, angles in radians.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import radians
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import keypose as kp
+
+Array = NDArray[np.float64]
+
+KINDS: tuple[str, ...] = ("nod", "jaw", "shake", "ear")
+NOD, JAW, SHAKE, EAR = range(4)
+FACE: tuple[str, ...] = ("jaw", "flash", "ears")
+FACE_JAW, FACE_FLASH, FACE_EARS = range(3)
+
+#: Accents kept per lion at once (a burst beyond it drops the oldest).
+MAX_ACTIVE = 8
+#: How long an accent lasts, in sixteenths at the hit's tempo.
+DECAY_SIXTEENTHS = 1.0
+#: The default accent level (``--accent``).
+DEFAULT_LEVEL = 0.6
+#: Size of an accent at velocity 0 and 127 (a soft hit still leaves a mark).
+VELOCITY_GAIN = (0.5, 1.0)
+#: Swings of a shake over its decay (it starts at full swing: visible at once).
+SHAKE_CYCLES = 1.5
+#: The tail dancer's chest bends forward at most this far in all (his chest's range).
+TAIL_BEND_MAX = radians(74)
+#: ``(UPPER, 2)`` low and high bounds of the upper key-pose vector an accent may reach:
+#: azimuth, elevation, reach (metres), roll, pitch, lean.
+UPPER_LIMITS = np.array(
+    [
+        [radians(-95), radians(95)],
+        [radians(-55), radians(70)],
+        [0.2, 0.58],
+        [radians(-60), radians(60)],
+        [radians(-35), radians(75)],
+        [radians(-15), radians(50)],
+    ]
+)
+UPPER_LIMITS.flags.writeable = False
+
+
+@dataclass(frozen=True)
+class AccentShape:
+    """An accent of size 1 at its peak: offsets to the upper key-pose vector (radians,
+    reach in metres), the tail dancer's chest bend and the face channels. ``sways``: the
+    roll and azimuth swing to and fro (a shake) instead of one deflection."""
+
+    azimuth: float = 0.0
+    elevation: float = 0.0
+    reach: float = 0.0
+    roll: float = 0.0
+    pitch: float = 0.0
+    lean: float = 0.0
+    tail: float = 0.0
+    jaw: float = 0.0
+    flash: float = 0.0
+    ears: float = 0.0
+    sways: bool = False
+
+    @property
+    def upper(self) -> Array:
+        """``(UPPER,)`` in the key-pose vector's order."""
+        values = (self.azimuth, self.elevation, self.reach, self.roll, self.pitch, self.lean)
+        return np.array(values)
+
+    @property
+    def face(self) -> Array:
+        """``(FACE,)`` jaw, flash, ears."""
+        return np.array([self.jaw, self.flash, self.ears])
+
+
+SHAPES: dict[int, AccentShape] = {
+    NOD: AccentShape(pitch=radians(22), elevation=radians(-8), lean=radians(5), tail=radians(7)),
+    JAW: AccentShape(pitch=radians(-6), reach=0.03, tail=radians(3), jaw=0.9),
+    SHAKE: AccentShape(
+        roll=radians(22), azimuth=radians(8), tail=radians(3), flash=0.8, sways=True
+    ),
+    EAR: AccentShape(roll=radians(10), azimuth=radians(6), tail=radians(2), ears=1.0, jaw=0.15),
+}
+_UPPER = np.stack([SHAPES[k].upper for k in range(len(KINDS))])  # (KINDS, UPPER)
+_TAIL = np.array([SHAPES[k].tail for k in range(len(KINDS))])
+_FACE = np.stack([SHAPES[k].face for k in range(len(KINDS))])
+_SWAYS = np.array([SHAPES[k].sways for k in range(len(KINDS))])
+_SWAY_COLUMNS = np.array([kp.AZIMUTH, kp.ROLL])
+
+
+def kind_index(name: str) -> int:
+    """The index of the accent kind ``name`` (one of :data:`KINDS`)."""
+    return KINDS.index(name)
+
+
+def velocity_gain(velocity: int) -> float:
+    """The size 0.5..1 of an accent from a note-on ``velocity`` (clamped to 0..127)."""
+    lo, hi = VELOCITY_GAIN
+    return lo + (hi - lo) * min(max(velocity, 0), 127) / 127.0
+
+
+@dataclass(frozen=True)
+class AccentPose:
+    """What the accents add at one instant, per lion.
+
+    Attributes:
+        upper: ``(L, UPPER)`` offsets to the head dancer's upper key-pose vector.
+        tail: ``(L,)`` forward bend of the tail dancer's chest, radians.
+        face: ``(L, FACE)`` jaw, flash, ears, each 0..1.
+    """
+
+    upper: Array
+    tail: Array
+    face: Array
+
+
+class AccentState:
+    """The active accents of ``lions`` lions (fixed-size arrays, ``MAX_ACTIVE`` a lion)."""
+
+    def __init__(self, lions: int) -> None:
+        self.lions = lions
+        self.start = np.full((lions, MAX_ACTIVE), -np.inf)
+        self.decay = np.ones((lions, MAX_ACTIVE))
+        self.kind = np.zeros((lions, MAX_ACTIVE), dtype=np.int_)
+        self.amplitude = np.zeros((lions, MAX_ACTIVE))
+        self.sign = np.ones((lions, MAX_ACTIVE))
+
+    def add(
+        self, lion: int, t: float, kind: int, amplitude: float, decay: float, sign: float = 1.0
+    ) -> None:
+        """An accent of ``kind`` on ``lion`` from ``t`` seconds, of size ``amplitude``
+        (0..1, clamped), lasting ``decay`` seconds; ``sign`` -1 mirrors it (left/right)."""
+        slot = int(np.argmin(self.start[lion]))  # the oldest (or an unused) slot
+        self.start[lion, slot] = t
+        self.decay[lion, slot] = max(decay, 1e-3)
+        self.kind[lion, slot] = kind
+        self.amplitude[lion, slot] = min(max(amplitude, 0.0), 1.0)
+        self.sign[lion, slot] = 1.0 if sign >= 0 else -1.0
+
+    def evaluate(self, t: float) -> AccentPose:
+        """The accents' sum at ``t`` seconds (zero for a lion with none running)."""
+        tau = t - self.start  # (L, K)
+        live = (tau >= 0.0) & (tau < self.decay)
+        u = np.where(live, tau / self.decay, 1.0)
+        env = np.where(live, self.amplitude * (1.0 - u) ** 2, 0.0)  # full at once, then eases
+        swing = np.where(_SWAYS[self.kind], np.cos(2.0 * np.pi * SHAKE_CYCLES * u), 1.0)
+        upper = env[..., None] * _UPPER[self.kind]  # (L, K, UPPER)
+        upper[..., _SWAY_COLUMNS] *= (swing * self.sign)[..., None]
+        tail = np.sum(env * _TAIL[self.kind], axis=1)
+        face = np.clip(np.sum(env[..., None] * _FACE[self.kind], axis=1), 0.0, 1.0)
+        return AccentPose(np.sum(upper, axis=1), tail, face)
+
+
+def accented_upper(upper: Array, offset: Array) -> Array:
+    """``upper + offset`` (both ``(M, UPPER)``), kept inside :data:`UPPER_LIMITS`; a value
+    already outside a limit is left where it is, never pushed further out."""
+    lo = np.minimum(UPPER_LIMITS[:, 0], upper)
+    hi = np.maximum(UPPER_LIMITS[:, 1], upper)
+    out: Array = np.clip(upper + offset, lo, hi)
+    return out
+
+
+def accented_bend(base: Array, bend: Array) -> Array:
+    """The tail dancer's extra chest bend ``bend (M,)`` such that ``base + bend`` stays
+    within ``TAIL_BEND_MAX`` (or at ``base`` where it already is beyond)."""
+    total = np.clip(base + bend, np.minimum(base, -TAIL_BEND_MAX), np.maximum(base, TAIL_BEND_MAX))
+    out: Array = total - base
+    return out
