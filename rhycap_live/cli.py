@@ -610,6 +610,10 @@ def cmd_doctor(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import engine
 
+    if args.rest[:1] == ["accent"]:
+        from .bench import accent
+
+        return int(accent.run(list(args.rest[1:])))
     return int(engine.run(list(args.rest)))
 
 

@@ -42,14 +42,17 @@ FACE_JAW, FACE_FLASH, FACE_EARS = range(3)
 
 #: Accents kept per lion at once (a burst beyond it drops the oldest).
 MAX_ACTIVE = 8
-#: How long an accent lasts, in sixteenths at the hit's tempo.
+#: How long an accent lasts, in sixteenths at the hit's tempo, and within what bounds
+#: (seconds: at a fast tempo it still shows for a few frames, at a slow one it stays snappy).
 DECAY_SIXTEENTHS = 1.0
+DECAY_BOUNDS = (0.1, 0.25)
 #: The default accent level (``--accent``).
 DEFAULT_LEVEL = 0.6
 #: Size of an accent at velocity 0 and 127 (a soft hit still leaves a mark).
-VELOCITY_GAIN = (0.5, 1.0)
-#: Swings of a shake over its decay (it starts at full swing: visible at once).
-SHAKE_CYCLES = 1.5
+VELOCITY_GAIN = (0.6, 1.0)
+#: Swings of a shake over its decay: it starts at full swing (visible at once) and swings
+#: faster as it settles (the phase grows as the square of the time).
+SHAKE_CYCLES = 1.25
 #: The tail dancer's chest bends forward at most this far in all (his chest's range).
 TAIL_BEND_MAX = radians(74)
 #: ``(UPPER, 2)`` low and high bounds of the upper key-pose vector an accent may reach:
@@ -99,11 +102,11 @@ class AccentShape:
 
 SHAPES: dict[int, AccentShape] = {
     NOD: AccentShape(pitch=radians(22), elevation=radians(-8), lean=radians(5), tail=radians(7)),
-    JAW: AccentShape(pitch=radians(-6), reach=0.03, tail=radians(3), jaw=0.9),
+    JAW: AccentShape(pitch=radians(-16), reach=0.04, tail=radians(3), jaw=0.9),
     SHAKE: AccentShape(
         roll=radians(22), azimuth=radians(8), tail=radians(3), flash=0.8, sways=True
     ),
-    EAR: AccentShape(roll=radians(10), azimuth=radians(6), tail=radians(2), ears=1.0, jaw=0.15),
+    EAR: AccentShape(roll=radians(18), azimuth=radians(10), tail=radians(2), ears=1.0, jaw=0.2),
 }
 _UPPER = np.stack([SHAPES[k].upper for k in range(len(KINDS))])  # (KINDS, UPPER)
 _TAIL = np.array([SHAPES[k].tail for k in range(len(KINDS))])
@@ -117,8 +120,13 @@ def kind_index(name: str) -> int:
     return KINDS.index(name)
 
 
+def decay_seconds(sixteenth: float) -> float:
+    """How long an accent lasts at a tempo whose sixteenth lasts ``sixteenth`` seconds."""
+    return min(max(DECAY_SIXTEENTHS * sixteenth, DECAY_BOUNDS[0]), DECAY_BOUNDS[1])
+
+
 def velocity_gain(velocity: int) -> float:
-    """The size 0.5..1 of an accent from a note-on ``velocity`` (clamped to 0..127)."""
+    """The size 0.6..1 of an accent from a note-on ``velocity`` (clamped to 0..127)."""
     lo, hi = VELOCITY_GAIN
     return lo + (hi - lo) * min(max(velocity, 0), 127) / 127.0
 
@@ -166,8 +174,9 @@ class AccentState:
         tau = t - self.start  # (L, K)
         live = (tau >= 0.0) & (tau < self.decay)
         u = np.where(live, tau / self.decay, 1.0)
-        env = np.where(live, self.amplitude * (1.0 - u) ** 2, 0.0)  # full at once, then eases
-        swing = np.where(_SWAYS[self.kind], np.cos(2.0 * np.pi * SHAKE_CYCLES * u), 1.0)
+        # full at once, held a moment, then easing out to rest
+        env = np.where(live, self.amplitude * (1.0 - u * u) ** 2, 0.0)
+        swing = np.where(_SWAYS[self.kind], np.cos(2.0 * np.pi * SHAKE_CYCLES * u * u), 1.0)
         upper = env[..., None] * _UPPER[self.kind]  # (L, K, UPPER)
         upper[..., _SWAY_COLUMNS] *= (swing * self.sign)[..., None]
         tail = np.sum(env * _TAIL[self.kind], axis=1)

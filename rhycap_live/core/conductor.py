@@ -261,7 +261,7 @@ class Conductor:
         size = state.accent_level * b.accent * ac.velocity_gain(event.velocity)
         if size <= 0.0:
             return
-        decay = ac.DECAY_SIXTEENTHS * sixteenth_seconds(self.grid.bpm(event.t))
+        decay = ac.decay_seconds(sixteenth_seconds(self.grid.bpm(event.t)))
         sign = 1.0 if state.accent_left else -1.0
         state.accent_left = not state.accent_left
         kind = ac.kind_index(accent_kind(b))
