@@ -101,8 +101,9 @@ def head_pose_differs(a: Frame, b: Frame, lion: int) -> bool:
 
 
 @dataclass
-class _Run:
-    """A director and its conductor stepped frame by frame as ``app.replay`` does."""
+class ReplayRun:
+    """A director and its conductor stepped frame by frame as ``app.replay`` does:
+    ``step(t, events)`` feeds the events that came since the last frame and advances."""
 
     director: Director
     conductor: Conductor
@@ -113,7 +114,7 @@ class _Run:
         self.director.schedule(self.conductor.due(t))
         return self.director.advance(t)
 
-    def fork(self) -> _Run:
+    def fork(self) -> ReplayRun:
         return copy.deepcopy(self)
 
 
@@ -131,7 +132,7 @@ def first_differing_frame(
     ``k / fps``; ``later`` are the events that follow (time order), fed to both runs. The
     arguments are not changed (both runs are copies)."""
     lion = conductor.mapping.lion(hit)
-    with_hit = _Run(director, conductor).fork()
+    with_hit = ReplayRun(director, conductor).fork()
     without = with_hit.fork()
     with_hit.conductor.busy = with_hit.director.busy_until
     without.conductor.busy = without.director.busy_until
@@ -155,7 +156,7 @@ def first_differing_frame(
 class _Branch:
     """The run without one hit, followed next to the main run."""
 
-    run: _Run
+    run: ReplayRun
     hit: MidiEvent
     lion: int
     first_k: int
@@ -189,7 +190,9 @@ class HitMark:
         return self.move >= HEAD_MOVE_M or self.turn >= TURN_RAD or self.jaw >= TURN_RAD
 
 
-def _start(recording: Recording, mapping: Mapping, stage: Stage, accent: float | None) -> _Run:
+def start_replay(
+    recording: Recording, mapping: Mapping, stage: Stage, accent: float | None = None
+) -> ReplayRun:
     """The director and conductor of a replay of ``recording`` on ``stage`` (as
     ``app.replay`` sets them up, on the file's tempo map)."""
     director = build_director(stage)
@@ -198,7 +201,7 @@ def _start(recording: Recording, mapping: Mapping, stage: Stage, accent: float |
     conductor.busy = director.busy_until
     conductor.follow_tempo_map(recording.tempos, "file")
     director.schedule(goal_commands(stage, grid_beat_time(conductor)))
-    return _Run(director, conductor)
+    return ReplayRun(director, conductor)
 
 
 def hit_marks(
@@ -212,7 +215,7 @@ def hit_marks(
     """Replay ``recording`` through ``mapping`` on ``stage`` at ``fps`` (the accent level
     ``accent``, None the default; the first ``seconds`` only if given) and measure every
     mapped hit that reaches a lion against the same run without it."""
-    main = _start(recording, mapping, stage, accent)
+    main = start_replay(recording, mapping, stage, accent)
     events = [e for e in recording.events if seconds is None or e.t <= seconds]
     end = (events[-1].t if events else 0.0) + (MAX_WAIT_FRAMES + 1) / fps
     branches: list[_Branch] = []

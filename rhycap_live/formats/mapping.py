@@ -315,7 +315,13 @@ def _bindings(
         pad: MappingABC[str, Any] = {}
         if isinstance(text, dict) and on == "note":
             pad = text
-            at.check_keys(pad, PAD_KEYS, where)
+            unknown = [key for key in pad if key not in PAD_KEYS]
+            if unknown:
+                reason = (
+                    'must be a command such as "step 4" (a string), found a table with the key'
+                    f" {unknown[0]!r} (a pad's table takes {', '.join(PAD_KEYS)})"
+                )
+                raise at.error(where, reason)
             if "command" not in pad:
                 raise at.error(where, 'needs a command, such as { command = "step", accent = 0.5 }')
             text = pad["command"]

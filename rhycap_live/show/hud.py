@@ -5,7 +5,7 @@ the clock's state. Top right: each MIDI port's state. Left: each lion's stance a
 Bottom: the lane, sixteenth columns scrolling right to left past the beat line: hits where
 they fell against the grid (mapped ones bright, unmapped ones grey), the stance and gesture
 actions they scheduled and the commands queued ahead (a play's tracks). Bottom right: the
-exaggeration and timing sliders (``pyglet.gui``). Middle: messages (planner refusals, file
+exaggeration, timing and accent sliders (``pyglet.gui``). Middle: messages (planner refusals, file
 errors, port trouble) and, on F1, the help overlay with every key.
 
 Pixels: origin bottom left, as pyglet counts; sizes scale with the window's height.
@@ -35,6 +35,9 @@ ROW_COLOURS = {
     "ahead": (120, 150, 220, 160),
 }
 ROWS = ("hit", "stance", "gesture", "ahead")
+#: The sliders, bottom up: the selected lion's run-time exaggeration and timing, and how big
+#: the hits' accents are.
+SLIDERS = ("exaggeration", "timing", "accent")
 
 HELP = """\
 Keys (they drive the selected lion, through the same conductor as the drum pads)
@@ -80,7 +83,7 @@ def _set(label: Label, text: str) -> None:
 
 class Hud:
     """The HUD of a ``width x height`` window over ``watch``; ``on_slider(name, value)`` is
-    called when the drummer moves the ``exaggeration`` or ``timing`` slider (value 0..1)."""
+    called when the drummer moves one of the :data:`SLIDERS` (value 0..1)."""
 
     def __init__(
         self, watch: Watch, width: int, height: int, on_slider: Callable[[str, float], None]
@@ -155,11 +158,11 @@ class Hud:
         self.quads = (np.zeros((0, 4)), np.zeros((0, 4)))
         self.slider_labels = [
             Label(n, font_name=FONT, font_size=10, color=WHITE, anchor_y="center", batch=b, group=g)
-            for n in ("exaggeration", "timing")
+            for n in SLIDERS
         ]
         base, knob = _slider_images(160, 18)
         self.sliders: list[Slider] = []
-        for name in ("exaggeration", "timing"):
+        for name in SLIDERS:
             slider = Slider(0, 0, base, knob, edge=4, batch=b, group=g)
             slider.value = 50.0
 
@@ -215,9 +218,9 @@ class Hud:
         self.help_text.font_size = size
         self.help_text.width = round(90 * 0.83 * size)
 
-    def set_sliders(self, exaggeration: float, timing: float) -> None:
-        """Show the lion's current run-time exaggeration and timing (0..1)."""
-        for slider, value in zip(self.sliders, (exaggeration, timing), strict=True):
+    def set_sliders(self, exaggeration: float, timing: float, accent: float) -> None:
+        """Show the lion's current run-time exaggeration, timing and accent level (0..1)."""
+        for slider, value in zip(self.sliders, (exaggeration, timing, accent), strict=True):
             slider.value = 100.0 * value
 
     def update(self) -> None:

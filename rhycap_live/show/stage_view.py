@@ -45,14 +45,16 @@ class StageView:
         self.rest_heights = np.full(2 * director.lions, director.body.pelvis_rest_height)
         self.hud.set_sliders(*self._levels())
 
-    def _levels(self) -> tuple[float, float]:
+    def _levels(self) -> tuple[float, float, float]:
         state = self.show.conductor.state[self.selected]
-        return state.ex, state.timing
+        return state.ex, state.timing, state.accent_level
 
     def _slider(self, name: str, value: float) -> None:
         state = self.show.conductor.state[self.selected]
         if name == "exaggeration":
             state.ex = value
+        elif name == "accent":
+            state.accent_level = value
         else:
             state.timing = value
 

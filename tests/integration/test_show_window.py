@@ -319,7 +319,7 @@ def test_without_seconds_the_window_runs_past_the_play_until_closed(tmp_path: Pa
     assert frames[-1]["t"] == pytest.approx(when, abs=0.02)
 
 
-def test_the_sliders_set_the_lions_exaggeration_and_timing_and_f11_toggles(
+def test_the_sliders_set_the_lions_exaggeration_timing_and_accent_and_f11_toggles(
     tmp_path: Path,
 ) -> None:
     from pyglet.window import key
@@ -330,21 +330,21 @@ def test_the_sliders_set_the_lions_exaggeration_and_timing_and_f11_toggles(
         from rhycap_live.show.window import ShowWindow
 
         assert isinstance(w, ShowWindow)
-        ex_slider, timing_slider = w.view.hud.sliders
-        for slider, name in ((ex_slider, "ex"), (timing_slider, "timing")):
+        ex_slider, timing_slider, accent_slider = w.view.hud.sliders
+        for slider, name in ((ex_slider, "ex"), (timing_slider, "timing"), (accent_slider, "ac")):
             y = slider.y + slider.height // 2
             send(w, "on_mouse_press", slider.x + slider.width // 2, y, 1, 0)
             right = slider.x + slider.width - 2 if name == "ex" else slider.x + 2
             send(w, "on_mouse_drag", right, y, right - slider.x, 0, 1, 0)
             send(w, "on_mouse_release", right, y, 1, 0)
         state = w.show.conductor.state[0]
-        seen["ex"], seen["timing"] = state.ex, state.timing
+        seen["ex"], seen["timing"], seen["accent"] = state.ex, state.timing, state.accent_level
         fullscreen = w.window.fullscreen
         send(w, "on_key_press", key.F11, 0)
         seen["toggled"] = float(w.window.fullscreen != fullscreen)
 
     trace, _ = run_window(tmp_path, 1.0, [(0.5, drag)])
-    assert seen["ex"] > 0.9 and seen["timing"] < 0.1
+    assert seen["ex"] > 0.9 and seen["timing"] < 0.1 and seen["accent"] < 0.1
     assert seen["toggled"] == 1.0
     plans = [line for line in trace.read_text().splitlines() if '"plan"' in line]
     assert len(plans) == 1  # dragging a slider is not a click on the floor

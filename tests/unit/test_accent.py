@@ -1,0 +1,275 @@
+"""The accent layer: every mapped hit marks the lion head in the very next frame, and never
+moves a planted foot, stretches a bone or takes a joint past its range."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from functools import cache
+
+import numpy as np
+import pytest
+
+from rhycap_live.bench import accent as bench
+from rhycap_live.core import accent as ac
+from rhycap_live.core import keypose as kp
+from rhycap_live.core.body import INDEX, PARENTS, adult
+from rhycap_live.core.commands import AccentCommand, ActionCommand
+from rhycap_live.core.conductor import Conductor
+from rhycap_live.core.director import Director, Frame, default_starts
+from rhycap_live.core.events import MidiEvent
+from rhycap_live.core.mapping import Binding, Mapping
+from rhycap_live.formats import bundled
+from rhycap_live.formats.gltf import GltfRecorder
+from rhycap_live.formats.mapping import default_mapping, parse_mapping
+from rhycap_live.formats.smf import load_midi
+from rhycap_live.formats.stage import load_stage
+from rhycap_live.scene.lion_head import expression
+
+FPS = 60.0
+BPM = 120.0
+S16 = 60.0 / (4 * BPM)
+#: General MIDI: kick, snare, crash, high floor tom, ride, open hi-hat.
+PADS = (36, 38, 49, 43, 51, 46)
+ANKLES = [INDEX["l_ankle"], INDEX["r_ankle"]]
+LEG_JOINTS = [INDEX[n] for n in ("l_hip", "l_knee", "l_ankle", "r_hip", "r_knee", "r_ankle")]
+
+
+def note(t: float, n: int, velocity: int = 100) -> MidiEvent:
+    return MidiEvent(t, "kit", "note_on", 10, n, velocity)
+
+
+def wired(accent: float | None = None, lions: int = 1) -> bench.ReplayRun:
+    director = Director(default_starts(lions))
+    conductor = Conductor(default_mapping(), lions, BPM, accent=accent)
+    conductor.busy = director.busy_until
+    return bench.ReplayRun(director, conductor)
+
+
+def busy_groove(seconds: float = 6.0) -> list[MidiEvent]:
+    """Every sixteenth a pad, most of them hard, some ghost notes, a little off the grid."""
+    events = []
+    for k in range(int(seconds / S16)):
+        velocity = 127 if k % 3 else 25
+        events.append(note(k * S16 + 0.004 * ((k * 7) % 5 - 2), PADS[k % len(PADS)], velocity))
+    return sorted(events, key=lambda e: e.t)
+
+
+def frames(run: bench.ReplayRun, events: list[MidiEvent], seconds: float) -> Iterator[Frame]:
+    cursor = 0
+    for k in range(round(seconds * FPS) + 1):
+        t = k / FPS
+        start = cursor
+        while cursor < len(events) and events[cursor].t <= t:
+            cursor += 1
+        yield run.step(t, events[start:cursor])
+
+
+@cache
+def groove_runs() -> tuple[list[Frame], list[Frame]]:
+    """The busy groove at the full accent level and with accents off."""
+    events = busy_groove()
+    return list(frames(wired(1.0), events, 6.5)), list(frames(wired(0.0), events, 6.5))
+
+
+# -- the state ------------------------------------------------------------------------------
+
+
+def test_an_accent_is_full_at_once_decays_and_is_gone_after_its_decay() -> None:
+    state = ac.AccentState(2)
+    assert not np.any(state.evaluate(0.0).upper)
+    state.add(1, 0.5, ac.NOD, 1.0, 0.125)
+    at_hit = state.evaluate(0.5)
+    np.testing.assert_allclose(at_hit.upper[1], ac.SHAPES[ac.NOD].upper)
+    assert not np.any(at_hit.upper[0])  # the other lion
+    sizes = [abs(state.evaluate(0.5 + x).upper[1, kp.PITCH]) for x in (0.03, 0.06, 0.09, 0.12)]
+    assert sizes == sorted(sizes, reverse=True) and sizes[-1] > 0
+    assert not np.any(state.evaluate(0.5 + 0.125).upper)
+    assert not np.any(state.evaluate(0.49).upper)  # nothing before the hit
+
+
+def test_the_state_is_bounded_and_a_burst_keeps_the_newest() -> None:
+    state = ac.AccentState(1)
+    for k in range(3 * ac.MAX_ACTIVE):
+        state.add(0, 0.01 * k, ac.JAW, 0.5, 1.0)
+    assert state.start.shape == (1, ac.MAX_ACTIVE)
+    newest = 0.01 * np.arange(2 * ac.MAX_ACTIVE, 3 * ac.MAX_ACTIVE)
+    np.testing.assert_allclose(np.sort(state.start[0]), newest)
+    assert np.all(state.evaluate(0.5).face <= 1.0)
+
+
+def test_a_shake_swings_both_ways_and_mirrors_with_its_sign() -> None:
+    state = ac.AccentState(2)
+    state.add(0, 0.0, ac.SHAKE, 1.0, 0.2)
+    state.add(1, 0.0, ac.SHAKE, 1.0, 0.2, sign=-1.0)
+    rolls = np.array([state.evaluate(t).upper[:, kp.ROLL] for t in np.linspace(0, 0.199, 60)])
+    assert rolls[:, 0].max() > 0 > rolls[:, 0].min()
+    np.testing.assert_allclose(rolls[:, 1], -rolls[:, 0])
+    assert state.evaluate(0.0).face[0, ac.FACE_FLASH] == pytest.approx(0.8)
+
+
+def test_the_upper_body_stays_inside_its_limits_and_is_never_pushed_further_out() -> None:
+    lo, hi = ac.UPPER_LIMITS[:, 0], ac.UPPER_LIMITS[:, 1]
+    base = np.stack([lo + 0.01, hi - 0.01, hi + 0.2])  # near both ends, and beyond
+    out = ac.accented_upper(base, np.stack([-np.ones(6), np.ones(6), np.ones(6)]))
+    np.testing.assert_allclose(out[0], lo)
+    np.testing.assert_allclose(out[1], hi)
+    np.testing.assert_allclose(out[2], base[2])
+    bend = ac.accented_bend(np.array([1.2, 1.4]), np.array([0.5, 0.5]))
+    np.testing.assert_allclose(bend, [ac.TAIL_BEND_MAX - 1.2, 0.0])
+
+
+# -- the pipeline ---------------------------------------------------------------------------
+
+
+def test_every_mapped_hit_gives_an_accent_at_its_own_time_shaped_by_its_pad() -> None:
+    c = Conductor(default_mapping(), 1, BPM)
+    hits = [note(0.35, n, 90) for n in PADS] + [note(0.35, 42)]  # 42 closed hi-hat: unmapped
+    for hit in hits:
+        c.feed(hit)
+    out = c.due(0.36)
+    accents = [x for x in out if isinstance(x, AccentCommand)]
+    assert [ac.KINDS[a.kind] for a in accents] == ["nod", "jaw", "shake", "ear", "shake", "jaw"]
+    assert all(a.t == 0.35 for a in accents)  # not the grid line (0.375)
+    size = ac.DEFAULT_LEVEL * ac.velocity_gain(90)
+    assert all(a.amplitude == pytest.approx(size) for a in accents)
+    assert accents[0].decay == pytest.approx(ac.decay_seconds(S16))
+    assert [a.sign for a in accents[3:5]] == [-1.0, 1.0]  # tips alternate sides
+    assert not any(isinstance(x, ActionCommand) for x in out)  # the actions wait for 0.375
+
+
+def test_the_level_and_a_pads_accent_key_size_it_and_zero_turns_it_off() -> None:
+    text = (
+        "[notes]\n36 = { command = 'step', accent = 0.5 }\n"
+        "38 = { command = 'gesture 1', accent = 0 }\n"
+        "40 = { command = 'gesture 2', accent_kind = 'Ear' }\n"
+    )
+    mapping = parse_mapping(text, "pads.toml")
+    c = Conductor(mapping, 1, BPM, accent=0.8)
+    for n in (36, 38, 40):
+        c.feed(note(0.0, n, 127))
+    accents = [x for x in c.due(0.0) if isinstance(x, AccentCommand)]
+    assert [(ac.KINDS[a.kind], a.amplitude) for a in accents] == [
+        ("nod", pytest.approx(0.4)),
+        ("ear", pytest.approx(0.8)),
+    ]
+    c.state[0].accent_level = 0.0  # the HUD's slider down
+    c.feed(note(1.0, 36, 127))
+    assert not [x for x in c.due(1.0) if isinstance(x, AccentCommand)]
+    off = Conductor(mapping, 1, BPM, accent=0.0)
+    off.press(0.0, Binding("step", "step", duration=4), 0)
+    assert not [x for x in off.due(1.0) if isinstance(x, AccentCommand)]
+    keyed = Conductor(Mapping("keyboard"), 1, BPM)
+    keyed.press(0.0, Binding("gesture", "gesture 1", form=1, facing=1, duration=4), 0)
+    (key_accent,) = [x for x in keyed.due(0.0) if isinstance(x, AccentCommand)]
+    assert key_accent.source == "key" and ac.KINDS[key_accent.kind] == "jaw"
+
+
+@pytest.mark.parametrize("pad", PADS)
+def test_a_hit_changes_the_head_in_the_very_next_frame(pad: int) -> None:
+    run = wired()
+    for k in range(10):
+        run.step(k / FPS, [])
+    hit = note(10.4 / FPS, pad)  # mid-frame, off the grid
+    t = bench.first_differing_frame(run.director, run.conductor, hit, FPS)
+    assert t == pytest.approx(11 / FPS)
+    assert run.director.t == pytest.approx(9 / FPS)  # the arguments were copies
+
+
+def test_without_accents_a_hit_waiting_for_its_line_leaves_the_next_frames_alone() -> None:
+    run = wired(0.0)
+    for k in range(12):
+        run.step(k / FPS, [])
+    hit = note(12.4 / FPS, 36)  # early for the line at 0.25 s = frame 15: waits for it
+    # the step starts on its line from the pose of that instant: it shows a frame later
+    t = bench.first_differing_frame(run.director, run.conductor, hit, FPS)
+    assert t == pytest.approx(16 / FPS)
+
+
+def test_accents_leave_every_action_as_it_was() -> None:
+    with_accents, without = groove_runs()
+    assert [f.actions for f in with_accents] == [f.actions for f in without]
+    assert sum(len(f.actions) for f in without) > 20
+
+
+def test_accents_never_move_a_foot_and_never_stretch_a_bone() -> None:
+    with_accents, without = groove_runs()
+    changed = 0
+    body = adult()
+    rest = np.array([body.segment(j) for j in range(1, len(PARENTS))])
+    for a, b in zip(with_accents, without, strict=True):
+        # the legs (feet included) of every dancer are bit for bit those without accents
+        assert np.array_equal(a.poses.positions[:, LEG_JOINTS], b.poses.positions[:, LEG_JOINTS])
+        assert np.array_equal(a.poses.positions[:, 0], b.poses.positions[:, 0])  # pelvis
+        p = a.poses.positions
+        bones = np.linalg.norm(p[:, 1:] - p[:, list(PARENTS[1:])], axis=-1)
+        np.testing.assert_allclose(bones, np.broadcast_to(rest, bones.shape), atol=1e-9)
+        changed += not np.array_equal(a.poses.held_at, b.poses.held_at)
+    assert changed > len(without) // 2  # and the accents did move the heads
+
+
+def test_accents_keep_the_chest_and_head_joints_in_their_range() -> None:
+    with_accents, _ = groove_runs()
+    body = adult()
+    for j in (INDEX["chest"], INDEX["head"]):
+        local = np.stack([f.poses.local[:, j] for f in with_accents])
+        cos = np.clip((np.trace(local, axis1=-2, axis2=-1) - 1.0) / 2.0, -1.0, 1.0)
+        assert np.arccos(cos).max() <= body.ball_max[j] + 1e-9
+    for f in with_accents:
+        assert np.all((f.poses.face >= 0.0) & (f.poses.face <= 1.0))
+
+
+def test_the_face_snaps_the_jaw_and_flashes_the_eyes_and_gltf_carries_it() -> None:
+    def run_with(pad: int | None) -> tuple[GltfRecorder, list[Frame]]:
+        run = wired()
+        recorder = GltfRecorder(run.director.dancers)
+        out = []
+        for k in range(12):
+            events = [note(5.5 / FPS, pad, 127)] if pad is not None and k == 6 else []
+            frame = run.step(k / FPS, events)
+            recorder.add(frame.t, frame.poses)
+            out.append(frame)
+        return recorder, out
+
+    plain, _ = run_with(None)
+    snare, snare_frames = run_with(38)
+    crash, _ = run_with(49)
+    heads = np.array([0])
+    assert snare_frames[6].poses.face[0, ac.FACE_JAW] > 0.5
+    mouth = expression(snare_frames[6].t, snare_frames[6].poses, heads)[1][0]
+    assert mouth > expression(snare_frames[5].t, snare_frames[5].poses, heads)[1][0] + 0.3
+    a, b, c = plain.animation(), snare.animation(), crash.animation()
+    assert b.mouth[6, 0] > a.mouth[6, 0] + 0.3 and np.array_equal(b.mouth[:6], a.mouth[:6])
+    assert c.blink[6, 0] > a.blink[6, 0] + 0.3
+
+
+def test_accented_runs_are_deterministic() -> None:
+    events = busy_groove(2.0)
+    first = [f.poses.positions for f in frames(wired(1.0), events, 2.0)]
+    again = [f.poses.positions for f in frames(wired(1.0), events, 2.0)]
+    assert all(np.array_equal(x, y) for x, y in zip(first, again, strict=True))
+
+
+# -- the measurements ---------------------------------------------------------------------
+
+
+def test_the_bundled_session_marks_every_hit_in_the_next_frame() -> None:
+    marks = bench.session_marks(FPS, seconds=12.0)
+    res = bench.summary(marks, FPS)
+    assert res["hits"] >= 10 and res["unanswered"] == 0
+    assert res["share"] >= bench.TARGET_SHARE
+    assert res["frames_max"] == 0  # the first frame at or after the hit
+    assert res["latency_ms"]["max"] < 1e3 / FPS
+    off = bench.summary(bench.session_marks(FPS, 0.0, seconds=12.0), FPS)
+    assert off["share"] < 0.5  # without accents most hits leave no mark in two frames
+
+
+def test_a_mark_is_measured_against_the_run_without_the_hit() -> None:
+    recording = load_midi(bundled.resolve(bundled.SESSION, bench.SESSION))
+    stage = load_stage(bundled.resolve(bundled.STAGE, bench.SESSION_STAGE))
+    run = bench.start_replay(recording, default_mapping(), stage)
+    frame = run.step(0.0, [])
+    assert bench.head_difference(frame, frame, 0) == (0.0, 0.0, 0.0)
+    assert not bench.head_pose_differs(frame, frame, 0)
+    mark = bench.HitMark(0.0, "step", 1.0, 0, 0.0, math.radians(5.0), 0.0)
+    assert mark.visible and not bench.HitMark(0.0, "step", 1.0, 0, 0.019, 0.08, 0.08).visible
