@@ -149,3 +149,33 @@ def test_with_tempo_the_songs_taps_move_a_free_grid(tmp_path: Path) -> None:
     actions = [line for line in read_lines(trace) if line["type"] == "action"]
     tempos = [a["tempo_bpm"] for a in actions]
     assert tempos[0] == 90.0 and all(100.0 <= bpm <= 141.0 for bpm in tempos[-10:])
+
+
+def test_accents_change_the_poses_not_the_actions_and_stay_deterministic(
+    session: Path, tmp_path: Path
+) -> None:
+    traces = {}
+    for name, level in (("full", "1"), ("again", "1"), ("off", "0")):
+        traces[name] = tmp_path / f"{name}.jsonl"
+        result = run_cli(
+            "replay", session, "--headless", "--accent", level, "--trace", traces[name]
+        )
+        assert result.returncode == 0, result.stderr
+    assert traces["full"].read_bytes() == traces["again"].read_bytes()
+    full, off = read_lines(traces["full"]), read_lines(traces["off"])
+    assert [x for x in full if x["type"] == "action"] == [x for x in off if x["type"] == "action"]
+    frames_full = [x["joints"] for x in full if x["type"] == "frame"]
+    frames_off = [x["joints"] for x in off if x["type"] == "frame"]
+    assert len(frames_full) == len(frames_off)
+    differ = sum(a != b for a, b in zip(frames_full, frames_off, strict=True))
+    assert differ >= 16 * 4  # each of the 16 hits marks the next few frames (a sixteenth)
+    ankles = (11, 14)
+    for a, b in zip(frames_full, frames_off, strict=True):
+        assert [[d[j] for j in ankles] for d in a] == [[d[j] for j in ankles] for d in b]
+
+
+@pytest.mark.parametrize("level", ["1.5", "-0.1", "loud"])
+def test_a_bad_accent_level_is_one_line_exit_2(session: Path, level: str) -> None:
+    result = run_cli("replay", session, "--headless", "--accent", level)
+    assert result.returncode == 2
+    assert "--accent" in result.stderr and "Traceback" not in result.stderr

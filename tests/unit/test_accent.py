@@ -20,6 +20,7 @@ from rhycap_live.core.director import Director, Frame, default_starts
 from rhycap_live.core.events import MidiEvent
 from rhycap_live.core.mapping import Binding, Mapping
 from rhycap_live.formats import bundled
+from rhycap_live.formats.errors import MappingError
 from rhycap_live.formats.gltf import GltfRecorder
 from rhycap_live.formats.mapping import default_mapping, parse_mapping
 from rhycap_live.formats.smf import load_midi
@@ -273,3 +274,32 @@ def test_a_mark_is_measured_against_the_run_without_the_hit() -> None:
     assert not bench.head_pose_differs(frame, frame, 0)
     mark = bench.HitMark(0.0, "step", 1.0, 0, 0.0, math.radians(5.0), 0.0)
     assert mark.visible and not bench.HitMark(0.0, "step", 1.0, 0, 0.019, 0.08, 0.08).visible
+
+
+@pytest.mark.parametrize(
+    ("text", "where", "phrase"),
+    [
+        ("[notes]\n36 = { command = 'step', accent = 1.5 }\n", "[notes].36.accent", "0..1"),
+        ("[notes]\n36 = { command = 'step', accent = 'big' }\n", "[notes].36.accent", "a number"),
+        ("[notes]\n36 = { command = 'step', accent = true }\n", "[notes].36.accent", "a number"),
+        (
+            "[notes]\n36 = { command = 'step', accent_kind = 'wiggle' }\n",
+            "[notes].36.accent_kind",
+            "nod, jaw, shake, ear",
+        ),
+        ("[notes]\n36 = { accent = 0.5 }\n", "[notes].36", "needs a command"),
+        ("[notes]\n36 = { command = 'stepp' }\n", "[notes].36.command", "unknown command"),
+        ("[notes]\n36 = { command = 'step', size = 1 }\n", "[notes].36", "key 'size'"),
+        ("[controls]\n4 = { command = 'timing' }\n", "[controls].4", "found a table"),
+        (
+            "[[route]]\nchannel = 2\n[route.notes]\n38 = { command = 'gesture 1', accent = 2 }\n",
+            "[[route]] 1.notes.38.accent",
+            "0..1",
+        ),
+    ],
+)
+def test_a_bad_pad_accent_names_the_place(text: str, where: str, phrase: str) -> None:
+    with pytest.raises(MappingError) as info:
+        parse_mapping(text, "pads.toml")
+    assert info.value.where == where
+    assert phrase in info.value.reason
