@@ -4,6 +4,7 @@ moves a planted foot, stretches a bone or takes a joint past its range."""
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterator
 from functools import cache
 
@@ -18,11 +19,11 @@ from rhycap_live.core.commands import AccentCommand, ActionCommand
 from rhycap_live.core.conductor import Conductor
 from rhycap_live.core.director import Director, Frame, default_starts
 from rhycap_live.core.events import MidiEvent
-from rhycap_live.core.mapping import Binding, Mapping
+from rhycap_live.core.mapping import Binding, Mapping, accent_kind
 from rhycap_live.formats import bundled
 from rhycap_live.formats.errors import MappingError
 from rhycap_live.formats.gltf import GltfRecorder
-from rhycap_live.formats.mapping import default_mapping, parse_mapping
+from rhycap_live.formats.mapping import MAPPINGS_DIR, default_mapping, parse_mapping
 from rhycap_live.formats.smf import load_midi
 from rhycap_live.formats.stage import load_stage
 from rhycap_live.scene.lion_head import expression
@@ -303,3 +304,15 @@ def test_a_bad_pad_accent_names_the_place(text: str, where: str, phrase: str) ->
         parse_mapping(text, "pads.toml")
     assert info.value.where == where
     assert phrase in info.value.reason
+
+
+def test_the_mapping_readme_examples_of_pad_accents_load() -> None:
+    readme = (MAPPINGS_DIR / "README.md").read_text(encoding="utf-8")
+    blocks = re.findall(r"```toml\n(.*?)```", readme, re.S)
+    first = parse_mapping(blocks[0], "mappings/README.md")
+    assert first.notes[57].accent == 0.5 and first.notes[57].command == "accent"
+    assert accent_kind(first.notes[55]) == "shake" and first.notes[55].command == "step"
+    pads = parse_mapping(blocks[1], "mappings/README.md")
+    assert [pads.notes[n].accent for n in (38, 42, 51)] == [0.5, 0.0, 1.0]
+    assert [accent_kind(pads.notes[n]) for n in (38, 42, 51)] == ["jaw", "nod", "jaw"]
+    assert accent_kind(default_mapping().notes[51]) == "shake"  # the ride, without the key
