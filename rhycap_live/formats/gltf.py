@@ -18,6 +18,7 @@ Scene graph (``k`` a lion, ``role`` ``head`` or ``tail``, ``joint`` a name of
       lion<k>_lion_head          the head's shell; translation and rotation animated
         lion<k>_lion_head.jaw      translation = the hinge's pivot; rotation animated
         lion<k>_lion_head.eyelids  likewise
+        lion<k>_lion_head.l_ear    likewise (and .r_ear): a drum hit's ear flick
     lion<k>_<role>.body          the dancer's body, skinned to its 15 joint nodes
     lion<k>_costume              the costume, skinned to the nodes of COSTUME_JOINTS
 
@@ -28,7 +29,7 @@ node's world transform is :func:`rhycap_live.scene.lion_head.head_matrices` (the
 dancer's ``held_at`` and ``held_rot``), a derived node's is
 :func:`rhycap_live.scene.costume.derived_matrices`; the jaw and eyelid nodes turn about
 their hinge by ``amount * max_angle`` with the amounts of
-:func:`rhycap_live.scene.lion_head.expression`,
+:func:`rhycap_live.scene.lion_head.expression` (the ears': ``ear_amount``),
 so that a node's transform applied to its mesh equals ``hinge_matrix`` applied to the
 part's own mesh. Skinned-mesh nodes are scene roots without transforms (as glTF asks); the
 static TRS of every animated node is its first frame's.
@@ -40,7 +41,8 @@ Meshes, one set per lion palette (lions of the same palette share them):
   ``(0, pelvis_rest_height, 0)``, every rotation the identity), so a joint's inverse bind
   matrix is the inverse of its rest world transform (:func:`rest_world`);
 - lion head: the shell, with its mirror (the triangles coloured ``palette.MIRROR``) as a
-  second primitive of a metallic material; the jaw and eyelid meshes moved by ``-pivot``;
+  second primitive of a metallic material; the jaw, eyelid and ear meshes moved by
+  ``-pivot``;
 - costume: :func:`rhycap_live.scene.costume.costume_model`'s mesh, weights and inverse bind
   matrices, bound in :func:`costume_bind` (influences of weight 0 are written as joint 0).
 
@@ -81,6 +83,7 @@ from ..scene.dancer import SEGMENTS, segment_colour, segment_mesh
 from ..scene.lion_head import (
     HingedPart,
     LionHeadModel,
+    ear_amount,
     expression,
     head_matrices,
     lion_head_model,
@@ -124,6 +127,7 @@ class GltfAnimation:
             (:func:`rhycap_live.scene.lion_head.head_matrices`), rigid.
         blink: ``(F, L)`` how closed the eyelids are, 0..1.
         mouth: ``(F, L)`` how open the jaw is, 0..1.
+        ears: ``(F, L)`` how far back the ears are flicked, 0..1.
         derived: ``(F, L, D, 4, 4)`` world transforms of the lions' costume influences
             that are no dancer's joint (:func:`rhycap_live.scene.costume.derived_matrices`,
             ``D = len(DERIVED_JOINTS)``), rigid.
@@ -135,6 +139,7 @@ class GltfAnimation:
     head: Array
     blink: Array
     mouth: Array
+    ears: Array
     derived: Array
 
     @property
@@ -196,6 +201,7 @@ class GltfRecorder:
         self._head: list[Array] = []
         self._blink: list[Array] = []
         self._mouth: list[Array] = []
+        self._ears: list[Array] = []
         self._derived: list[Array] = []
 
     def __len__(self) -> int:
@@ -217,6 +223,7 @@ class GltfRecorder:
         self._head.append(head_matrices(poses, self.heads))
         self._blink.append(np.asarray(blink, dtype=np.float64))
         self._mouth.append(np.asarray(mouth, dtype=np.float64))
+        self._ears.append(ear_amount(poses, self.heads))
         self._derived.append(derived_matrices(poses, self.heads))
 
     def animation(self) -> GltfAnimation:
@@ -234,6 +241,7 @@ class GltfRecorder:
             head=np.stack(self._head),
             blink=np.stack(self._blink),
             mouth=np.stack(self._mouth),
+            ears=np.stack(self._ears),
             derived=np.stack(self._derived),
         )
 
@@ -428,6 +436,7 @@ def _check(dancers: Sequence[Dancer], anim: GltfAnimation) -> None:
         "head": (f, lions, 4, 4),
         "blink": (f, lions),
         "mouth": (f, lions),
+        "ears": (f, lions),
         "derived": (f, lions, len(DERIVED_JOINTS), 4, 4),
     }
     for name, shape in expected.items():
@@ -538,6 +547,7 @@ class _LionMeshes:
     shell: int
     jaw: int
     eyelids: int
+    ears: tuple[int, int]
     costume: int
     costume_ibm: int
     head_model: LionHeadModel
@@ -558,6 +568,7 @@ def _lion_meshes(doc: _Document, body: Body, lion: int, bind: PoseBatch) -> _Lio
     costume = costume_model(palette, bind)
     jaw = _moved(head.jaw.mesh, -head.jaw.pivot)
     lids = _moved(head.eyelids.mesh, -head.eyelids.pivot)
+    ears = [_moved(ear.mesh, -ear.pivot) for ear in head.ears]
 
     def add(name: str, primitives: list[Json]) -> int:
         doc.meshes.append({"name": f"{name} ({palette.name})", "primitives": primitives})
@@ -568,6 +579,10 @@ def _lion_meshes(doc: _Document, body: Body, lion: int, bind: PoseBatch) -> _Lio
         shell=add("lion head", _shell_primitives(doc, head.shell)),
         jaw=add("jaw", [_primitive(doc, jaw, _CLOTH)]),
         eyelids=add("eyelids", [_primitive(doc, lids, _CLOTH)]),
+        ears=(
+            add("left ear", [_primitive(doc, ears[0], _CLOTH)]),
+            add("right ear", [_primitive(doc, ears[1], _CLOTH)]),
+        ),
         costume=add("costume", [_skinned_primitive(doc, costume)]),
         costume_ibm=doc.accessor(_ibm(costume.inverse_bind), 16),
         head_model=head,
@@ -643,6 +658,10 @@ def _add_lion(
     doc.nodes[head]["children"] = [
         _hinge(doc, name + ".jaw", model.jaw, meshes.jaw, mouth, times),
         _hinge(doc, name + ".eyelids", model.eyelids, meshes.eyelids, blink, times),
+        *(
+            _hinge(doc, f"{name}.{side}_ear", ear, mesh, animation.ears[:, lion], times)
+            for side, ear, mesh in zip("lr", model.ears, meshes.ears, strict=True)
+        ),
     ]
 
     # the costume, skinned to the lion head, the dancers' joints and the derived nodes

@@ -8,10 +8,11 @@ goes in and where the costume (``scene.costume``) is sewn to the back rim.
 
 The shell is a cap of a rounded box-ellipsoid around an axis that points forward and up;
 everything else (eyes, eyelids, horn, mirror, ears, cheeks, nose, fur, the jaw) is placed on
-it by direction. Two parts move: the jaw (``amount`` 1 = the mouth wide open) and both upper
-eyelids in one mesh (``amount`` 1 = closed).
+it by direction. Four parts move: the jaw (``amount`` 1 = the mouth wide open), both upper
+eyelids in one mesh (``amount`` 1 = closed) and each ear (``amount`` 1 = flicked back, as a
+tom's accent does: ``core.accent``).
 
-Shapes: ``L`` lions; matrices ``(L, 4, 4)``; ``blink``, ``mouth (L,)`` in 0..1.
+Shapes: ``L`` lions; matrices ``(L, 4, 4)``; ``blink``, ``mouth``, ``ears (L,)`` in 0..1.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.accent import FACE_FLASH, FACE_JAW
+from ..core.accent import FACE_EARS, FACE_FLASH, FACE_JAW
 from ..core.body import INDEX
 from ..core.pose_solver import PoseBatch
 from ..core.rotations import axis_angle
@@ -68,6 +69,10 @@ LID_OPEN = (np.radians(38.0), np.radians(175.0))
 #: How far the lids turn to close and the jaw to open, radians.
 BLINK_ANGLE = np.radians(112.0)
 JAW_ANGLE = 0.55
+#: How far an ear turns back about its base when it flicks fully, radians.
+EAR_ANGLE = 0.7
+#: Where the left ear sits on the shell (head frame, before projecting onto it), metres.
+EAR_AT = (0.27, 0.30, -0.12)
 #: The lower jaw: top (lip) height, centre depth and semi-axes of its bowl, head frame.
 JAW_TOP = -0.015
 JAW_CENTRE_Z = 0.16
@@ -119,16 +124,19 @@ class HingedPart:
 
 @dataclass(frozen=True)
 class LionHeadModel:
-    """A lion head in its own frame: the rigid ``shell`` and the two hinged parts."""
+    """A lion head in its own frame: the rigid ``shell`` and the hinged parts (the ears
+    left, then right)."""
 
     shell: Mesh
     jaw: HingedPart
     eyelids: HingedPart
+    ears: tuple[HingedPart, HingedPart]
 
     @property
     def vertices(self) -> int:
-        """Vertices of all three meshes."""
-        return self.shell.vertices + self.jaw.mesh.vertices + self.eyelids.mesh.vertices
+        """Vertices of all the meshes."""
+        parts = (self.jaw, self.eyelids, *self.ears)
+        return self.shell.vertices + sum(p.mesh.vertices for p in parts)
 
 
 # -- the shell surface ------------------------------------------------------------------
@@ -423,8 +431,21 @@ def _wrap_rows(rows: int, cols: int) -> NDArray[np.uint32]:
     return np.concatenate([np.stack([a, d, b], -1), np.stack([b, d, e], -1)]).astype(np.uint32)
 
 
-def _ears(palette: LionPalette) -> Mesh:
-    p, n = on_shell(np.array([0.27, 0.30, -0.12]))
+def _ears(palette: LionPalette) -> tuple[HingedPart, HingedPart]:
+    """The left and the right ear, each hinged at its base to flick back (the right one
+    the left's mirror: its pivot and its axis mirrored, so that both flick back)."""
+    mesh, pivot, axis = _ear(palette)
+    left = HingedPart(mesh, pivot, axis, EAR_ANGLE)
+    mirror = np.array([-1.0, 1.0, 1.0])
+    # a rotation's axis mirrored as a pseudo-vector: the mirrored ear turns the same way
+    right = HingedPart(_mirror_x(mesh), pivot * mirror, axis * -mirror, EAR_ANGLE)
+    return left, right
+
+
+def _ear(palette: LionPalette) -> tuple[Mesh, Array, Array]:
+    """The left ear: its mesh, its pivot (where it meets the shell) and the unit axis that
+    turns its tip back."""
+    p, n = on_shell(np.array(EAR_AT))
     out = _unit(n + np.array([0.5, 0.3, -0.2]))
     rot = _frame(out, up=np.array([0.0, 0.0, 1.0]))
     cone = spikes(np.zeros((1, 3)), np.array([[0.0, 0.0, 1.0]]), 1.0, segments=10)
@@ -439,7 +460,7 @@ def _ears(palette: LionPalette) -> Mesh:
         0.012,
         palette.trim,
     )
-    return _both_sides(merge([ear, inner, tuft]))
+    return merge([ear, inner, tuft]), p, _unit(np.cross(np.array([0.0, 0.0, 1.0]), out))
 
 
 def _cheeks_and_nose(palette: LionPalette) -> Mesh:
@@ -556,7 +577,6 @@ def lion_head_model(palette: LionPalette) -> LionHeadModel:
             _eyes(eyes, look),
             _eyebrows(palette, eyes),
             _mirror_and_horn(palette),
-            _ears(palette),
             _cheeks_and_nose(palette),
             _back_fur(palette),
         ]
@@ -573,7 +593,7 @@ def lion_head_model(palette: LionPalette) -> LionHeadModel:
         axis=_X.copy(),
         max_angle=float(BLINK_ANGLE),
     )
-    return LionHeadModel(shell, jaw, lids)
+    return LionHeadModel(shell, jaw, lids, _ears(palette))
 
 
 # -- placing and animating -----------------------------------------------------------------
@@ -645,6 +665,13 @@ def mouth_driver(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
         ]
     )
     return np.asarray(np.clip(opened.max(axis=0), 0.0, 1.0), np.float64)
+
+
+def ear_amount(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
+    """``(L,)`` how far back the ears of the lions carried by ``heads (L,)`` are flicked,
+    0..1: a drum hit's accent (``PoseBatch.face``), else 0."""
+    face = poses.face_of(np.asarray(heads, dtype=np.int_))
+    return np.asarray(np.clip(face[:, FACE_EARS], 0.0, 1.0), np.float64)
 
 
 def expression(t: float, poses: PoseBatch, heads: NDArray[np.int_]) -> tuple[Array, Array]:

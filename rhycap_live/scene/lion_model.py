@@ -1,11 +1,12 @@
 """One whole lion as a single skinned model: both dancers' bodies, the lion head (shell, jaw,
-eyelids) and the costume, each vertex on up to four of the lion's bones.
+eyelids, ears) and the costume, each vertex on up to four of the lion's bones.
 
 The show draws every lion of a palette with one instanced draw: ``lion_mesh`` is built once
 per palette, ``lion_bones`` gives all lions' bone matrices each frame, batched.
 
 Bones (``B = BONES``): ``0 .. J-1`` the head dancer's joints, ``J .. 2J-1`` the tail
-dancer's, then the lion head, its jaw and its eyelids (``LION_HEAD``, ``JAW``, ``EYELIDS``),
+dancer's, then the lion head, its jaw, its eyelids and its ears (``LION_HEAD``, ``JAW``,
+``EYELIDS``, ``L_EAR``, ``R_EAR``),
 then the costume's influences from ``COSTUME`` on (each already multiplied by its inverse
 bind matrix). Shapes: ``L`` lions; matrices
 ``(L, B, 4, 4)``; mesh bones and weights ``(V, 4)``.
@@ -22,16 +23,25 @@ from ..core.body import Body, J
 from ..core.pose_solver import PoseBatch
 from .costume import COSTUME_JOINTS, costume_joint_matrices, costume_model
 from .dancer import SEGMENTS, joint_matrices, segment_colour, segment_mesh
-from .lion_head import LionHeadModel, expression, head_matrices, hinge_matrix, lion_head_model
+from .lion_head import (
+    HingedPart,
+    LionHeadModel,
+    ear_amount,
+    expression,
+    head_matrices,
+    hinge_matrix,
+    lion_head_model,
+)
 from .mesh import Mesh, merge
 from .palette import PALETTES, LionPalette
 
 Array = NDArray[np.float64]
 
 HEAD_DANCER, TAIL_DANCER = 0, J
-LION_HEAD, JAW, EYELIDS = 2 * J, 2 * J + 1, 2 * J + 2
-COSTUME = 2 * J + 3
+LION_HEAD, JAW, EYELIDS, L_EAR, R_EAR = range(2 * J, 2 * J + 5)
+COSTUME = 2 * J + 5
 BONES = COSTUME + len(COSTUME_JOINTS)
+EARS = (L_EAR, R_EAR)
 
 
 def dancer_mesh(body: Body, palette: LionPalette, first_bone: int) -> tuple[Mesh, Array]:
@@ -65,6 +75,7 @@ def lion_mesh(body: Body, palette: LionPalette) -> tuple[Mesh, Array, Array]:
         (head.shell, np.full(head.shell.vertices, float(LION_HEAD))),
         (head.jaw.mesh, np.full(head.jaw.mesh.vertices, float(JAW))),
         (head.eyelids.mesh, np.full(head.eyelids.mesh.vertices, float(EYELIDS))),
+        *((ear.mesh, np.full(ear.mesh.vertices, float(bone))) for ear, bone in _ears(head)),
     ]
     bones, weights = rigid(np.concatenate([b for _, b in parts]))
     costume = costume_model(palette)
@@ -88,8 +99,16 @@ def lion_bones(poses: PoseBatch, t: float) -> Array:
     out[:, LION_HEAD] = head
     out[:, JAW] = head @ hinge_matrix(model.jaw, mouth)
     out[:, EYELIDS] = head @ hinge_matrix(model.eyelids, blink)
+    ears = ear_amount(poses, heads)
+    for ear, bone in _ears(model):
+        out[:, bone] = head @ hinge_matrix(ear, ears)
     out[:, COSTUME:] = costume_joint_matrices(poses, heads) @ inverse_bind
     return out
+
+
+def _ears(head: LionHeadModel) -> list[tuple[HingedPart, int]]:
+    """Each ear of ``head`` with its bone."""
+    return list(zip(head.ears, EARS, strict=True))
 
 
 @functools.cache
