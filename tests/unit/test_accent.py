@@ -10,6 +10,7 @@ from functools import cache
 
 import numpy as np
 import pytest
+from test_gltf import read_glb
 
 from rhycap_live.bench import accent as bench
 from rhycap_live.core import accent as ac
@@ -22,11 +23,13 @@ from rhycap_live.core.events import MidiEvent
 from rhycap_live.core.mapping import Binding, Mapping, accent_kind
 from rhycap_live.formats import bundled
 from rhycap_live.formats.errors import MappingError
-from rhycap_live.formats.gltf import GltfRecorder
+from rhycap_live.formats.gltf import GltfRecorder, format_glb
 from rhycap_live.formats.mapping import MAPPINGS_DIR, default_mapping, parse_mapping
 from rhycap_live.formats.smf import load_midi
 from rhycap_live.formats.stage import load_stage
-from rhycap_live.scene.lion_head import expression
+from rhycap_live.scene.lion_head import ear_amount, expression, lion_head_model
+from rhycap_live.scene.lion_model import L_EAR, LION_HEAD, R_EAR, lion_bones
+from rhycap_live.scene.palette import PALETTES
 
 FPS = 60.0
 BPM = 120.0
@@ -316,3 +319,37 @@ def test_the_mapping_readme_examples_of_pad_accents_load() -> None:
     assert [pads.notes[n].accent for n in (38, 42, 51)] == [0.5, 0.0, 1.0]
     assert [accent_kind(pads.notes[n]) for n in (38, 42, 51)] == ["jaw", "nod", "jaw"]
     assert accent_kind(default_mapping().notes[51]) == "shake"  # the ride, without the key
+
+
+def test_a_tom_flicks_both_ears_back_in_the_window_and_in_the_gltf() -> None:
+    run = wired()
+    recorder = GltfRecorder(run.director.dancers)
+    tom = []
+    for k in range(10):
+        frame = run.step(k / FPS, [note(5.5 / FPS, 43, 127)] if k == 6 else [])
+        recorder.add(frame.t, frame.poses)
+        tom.append(frame)
+    heads = np.array([0])
+    amounts = np.array([ear_amount(f.poses, heads)[0] for f in tom])
+    assert np.all(amounts[:6] == 0.0) and amounts[6] > 0.5 and amounts[9] < amounts[6]
+    model = lion_head_model(PALETTES[0])
+    bones = lion_bones(tom[6].poses, tom[6].t)[0]
+    head_inv = np.linalg.inv(bones[LION_HEAD])
+    for ear, bone in zip(model.ears, (L_EAR, R_EAR), strict=True):
+        pos = ear.mesh.positions.astype(np.float64)
+        tip = pos[np.argmax(np.linalg.norm(pos - ear.pivot, axis=1))]
+        moved = (head_inv @ bones[bone] @ np.append(tip, 1.0))[:3]  # in the head's frame
+        assert moved[2] < tip[2] - 0.05  # back
+        np.testing.assert_allclose(
+            np.linalg.norm(moved - ear.pivot), np.linalg.norm(tip - ear.pivot)
+        )
+    left, right = model.ears
+    np.testing.assert_allclose(right.pivot, left.pivot * [-1.0, 1.0, 1.0])
+    glb = read_glb(format_glb(run.director.body, run.director.dancers, recorder.animation()))
+    (animation,) = glb.doc["animations"]
+    for side, ear in zip("lr", model.ears, strict=True):
+        node = glb.node_index(f"lion0_lion_head.{side}_ear")
+        (channel,) = [c for c in animation["channels"] if c["target"]["node"] == node]
+        q = glb.accessor(animation["samplers"][channel["sampler"]]["output"]).astype(np.float64)
+        angle = 2.0 * np.arctan2(q[:, :3] @ ear.axis, q[:, 3])
+        np.testing.assert_allclose(angle, amounts * ear.max_angle, atol=1e-5)
