@@ -173,6 +173,9 @@ class AccentState:
         """The accents' sum at ``t`` seconds (zero for a lion with none running)."""
         tau = t - self.start  # (L, K)
         live = (tau >= 0.0) & (tau < self.decay)
+        if not live.any():  # the common case between hits: nothing to add
+            zeros = np.zeros(self.lions)
+            return AccentPose(np.zeros((self.lions, kp.UPPER)), zeros, np.zeros((self.lions, len(FACE))))
         u = np.where(live, tau / self.decay, 1.0)
         # full at once, held a moment, then easing out to rest
         env = np.where(live, self.amplitude * (1.0 - u * u) ** 2, 0.0)

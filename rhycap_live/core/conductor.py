@@ -3,8 +3,9 @@
 One conductor serves a live kit and a replayed recording alike; only the clock that stamps
 the events differs. ``feed(event)`` takes each event in time order; ``due(t)`` hands over
 the commands whose start has come by ``t`` (actions wait in the quantiser until then, so a
-newer hit can still replace a waiting one). Pure and deterministic: times come in with the
-events.
+newer hit can still replace a waiting one; a mapped hit's accent, ``core.accent``, comes
+with the next ``due`` at the hit's own time). Pure and deterministic: times come in with
+the events.
 
 The grid is the MIDI clock while one runs, else a free grid at the tempo of ``--tempo``, a
 play, a recording's tempo map or tap tempo (``tempo_source`` says which). A recording's
