@@ -174,8 +174,9 @@ class AccentState:
         tau = t - self.start  # (L, K)
         live = (tau >= 0.0) & (tau < self.decay)
         if not live.any():  # the common case between hits: nothing to add
-            zeros = np.zeros(self.lions)
-            return AccentPose(np.zeros((self.lions, kp.UPPER)), zeros, np.zeros((self.lions, len(FACE))))
+            lions = self.lions
+            face = np.zeros((lions, len(FACE)))
+            return AccentPose(np.zeros((lions, kp.UPPER)), np.zeros(lions), face)
         u = np.where(live, tau / self.decay, 1.0)
         # full at once, held a moment, then easing out to rest
         env = np.where(live, self.amplitude * (1.0 - u * u) ** 2, 0.0)
