@@ -353,3 +353,15 @@ def test_a_tom_flicks_both_ears_back_in_the_window_and_in_the_gltf() -> None:
         q = glb.accessor(animation["samplers"][channel["sampler"]]["output"]).astype(np.float64)
         angle = 2.0 * np.arctan2(q[:, :3] @ ear.axis, q[:, 3])
         np.testing.assert_allclose(angle, amounts * ear.max_angle, atol=1e-5)
+
+
+def test_bench_accent_is_a_bench_entry_and_reports_pass_and_fail() -> None:
+    from rhycap_live.cli import main
+
+    assert main(["bench", "accent", "--bogus"]) == 2
+    marks = [bench.HitMark(0.1, "step", 5.0, 0, 0.05, 0.2, 0.0)] * 99
+    marks.append(bench.HitMark(0.2, "gesture", None, None, 0.0, 0.0, 0.0))
+    row = {"what": "made up", **bench.summary(marks, FPS)}
+    assert row["share"] == pytest.approx(0.99) and row["unanswered"] == 1
+    (line,) = bench.report_lines({"rows": [row]})[3:]
+    assert "marked  99.0% PASS" in line and line.count("FAIL") == 1  # one hit unanswered
