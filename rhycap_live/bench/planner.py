@@ -46,13 +46,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..app import build_director
+from ..app import build_director, goal_commands
 from ..core.body import adult
-from ..core.commands import PlaySettings, script_commands
+from ..core.commands import PlaySettings, beats_to_seconds, script_commands
 from ..core.director import TAIL_DISTANCE
 from ..core.navigation import PlanLike
 from ..core.planner import NF1_UNREACHED, Planner
-from ..core.stage import Circle, LionSpec, Stage
+from ..core.stage import Circle, GoalKey, LionSpec, Stage
 from ..formats.play import load_play
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .report import banner, machine, parse, write_json
@@ -86,6 +86,15 @@ SLOT_DZ = 2.6
 DIRECTOR_SECONDS = 10.0
 #: The play the troupes walk.
 PROCESSION = "procession.toml"
+#: Beats of the run at which every lion's goal moves (the whole formation sidesteps by
+#: ``GOAL_SHIFT``, then back): all lions replan in the same frame.
+GOAL_KEYS = (6.0, 12.0)
+#: How far the formation's goals move at a goal key, metres (half a slot).
+GOAL_SHIFT = 1.1
+#: The frame-work target of the troupe (issue 10): 32 lions, p99 and max, milliseconds.
+FRAME_LIONS = 32
+FRAME_P99_MS = 4.0
+FRAME_MAX_MS = 12.0
 
 #: Replan targets: milliseconds (the median) by grid side in cells.
 TARGET_MS = {240: 5.0, 512: 20.0}
@@ -487,6 +496,7 @@ class CountingPlanner:
         self.inner = planner
         self.plans = 0
         self.failed = 0
+        self.prefetches = 0
         self.seconds = 0.0
 
     def plan(
@@ -505,6 +515,16 @@ class CountingPlanner:
     def free(self, points: Array) -> BoolArray:
         return self.inner.free(points)
 
+    def prefetch(self, goal: tuple[float, float]) -> bool:
+        t0 = time.perf_counter()
+        out = self.inner.prefetch(goal)
+        self.seconds += time.perf_counter() - t0
+        self.prefetches += 1
+        return out
+
+    def potential(self, goal: tuple[float, float], points: Array) -> Array:
+        return self.inner.potential(goal, points)
+
 
 def troupe_stage(
     lions: int,
@@ -514,6 +534,7 @@ def troupe_stage(
     seed: int = SEED,
     cell: float = CELL,
     capacity: int = max(TROUPES),
+    goal_keys: Sequence[float] = GOAL_KEYS,
 ) -> Stage:
     """A ``width`` x ``depth`` stage with ``discs`` random discs and ``lions`` lions in rows at
     the south end, facing north (+z), each making for its own place in the same formation
@@ -522,10 +543,12 @@ def troupe_stage(
     Slots are ``SLOT_DX`` apart along a row, every other row shifted by half of that, rows
     ``SLOT_DZ`` apart, laid out for ``capacity`` lions; a troupe takes the front row from the
     middle out, then the next row. (Neighbours much closer than ``SLOT_DX`` wall each other
-    in: a plan grows another lion's dancer by both dancer radii and the cell margin.) The
-    discs keep clear of every slot (head, tail and goal), so troupes of up to ``capacity``
-    lions dance among the same discs. Seeds are tried from ``seed`` upwards until every slot
-    is free and every slot's plan finds a path."""
+    in: a plan grows another lion's dancer by both dancer radii and the cell margin.) At
+    each of the ``goal_keys`` (beats) the formation's goals move ``GOAL_SHIFT`` east, then
+    back west, and so on (moving goals: every lion replans in the same frame). The discs
+    keep clear of every slot (head, tail, goal and moved goal), so troupes of up to
+    ``capacity`` lions dance among the same discs. Seeds are tried from ``seed`` upwards
+    until every slot is free and every slot's plan finds a path."""
     if not 1 <= lions <= capacity:
         raise ValueError(f"lions must be 1..{capacity}, got {lions}")
     radius = adult().radius
@@ -547,8 +570,12 @@ def troupe_stage(
     points = []
     for row, _, x in slots:
         z = z_front - row * dz
-        specs.append(LionSpec((x, z, 0.0), goal=(x, z + shift)))
-        points += [(x, z), (x, z - TAIL_DISTANCE), (x, z + shift)]
+        keys = tuple(
+            GoalKey(b, (x + (GOAL_SHIFT if k % 2 == 0 else 0.0), z + shift))
+            for k, b in enumerate(goal_keys)
+        )
+        specs.append(LionSpec((x, z, 0.0), goal=(x, z + shift), goal_keys=keys))
+        points += [(x, z), (x, z - TAIL_DISTANCE), (x, z + shift), (x + GOAL_SHIFT, z + shift)]
     keep = np.asarray(points, dtype=np.float64)
     bounds = (xmin, zmin, xmax, zmax)
     for attempt in range(MAX_ATTEMPTS):
@@ -581,7 +608,9 @@ def bench_director(
     one = script_commands([play], [0], PlaySettings())[1]
     plays = [play] * max(1, math.ceil(seconds / one))
     lions = len(stage.lions)
-    commands, _ = script_commands(plays, range(lions), PlaySettings())
+    settings = PlaySettings()
+    commands, _ = script_commands(plays, range(lions), settings)
+    goals = goal_commands(stage, lambda b: beats_to_seconds(plays, settings, b))
     frames = max(1, round(seconds * fps))
 
     warm = build_director(stage)
@@ -592,14 +621,15 @@ def bench_director(
     clock = time.perf_counter
     t0 = clock()
     director = build_director(stage)
+    director.schedule([*commands, *goals])  # fills the goal keys' fields, before the show
     setup = clock() - t0
     nav = director.navigator
     assert nav is not None
     inner = nav.planner
     assert isinstance(inner, Planner)
+    fills = inner.fills
     counter = CountingPlanner(inner)
     nav.planner = counter
-    director.schedule(commands)
     times = np.empty(frames)
     traced = 0
     for k in range(frames):
@@ -623,13 +653,18 @@ def bench_director(
         "setup_ms": setup * 1e3,
         "ms_median": float(np.median(ms)),
         "ms_p95": float(np.percentile(ms, 95)),
+        "ms_p99": float(np.percentile(ms, 99)),
         "ms_max": float(ms.max()),
+        "frame_pass": bool(np.percentile(ms, 99) <= FRAME_P99_MS and ms.max() <= FRAME_MAX_MS),
+        "goal_keys": len(goals),
         "ms_mean": float(ms.mean()),
         "fps": frames / total,
         "plans": counter.plans,
         "plans_failed": counter.failed,
         "plans_traced": traced,
         "plan_ms_total": counter.seconds * 1e3,
+        "fields_setup": fills,
+        "fields_in_frames": inner.fills - fills,
         "plan_share": counter.seconds / total,
         "arrived": sum(r.arrived for r in nav.routes),
         "travelled_m_mean": float(travelled.mean()),

@@ -174,6 +174,8 @@ class Director:
         for cmd in commands:
             if not 0 <= cmd.lion < self.lions:
                 raise ValueError(f"command for lion {cmd.lion}, troupe has {self.lions}")
+            if isinstance(cmd, GoalCommand) and cmd.goal is not None and self.navigator:
+                self.navigator.prefetch(cmd.goal)  # its field, before the show (goal keys)
             heapq.heappush(self._queue, (cmd.t, self._seq, cmd))
             self._seq += 1
 
@@ -278,7 +280,7 @@ class Director:
         nav = self.navigator
         if nav is not None:
             for i, lion in enumerate(lions):
-                if nav.wants_replan(int(lion)):
+                if nav.wants_replan(int(lion), head_pose[i, [0, 2]]):
                     record = nav.replan(t, int(lion), self.places)
                     if record is not None:
                         self._plans.append(record)
@@ -332,18 +334,25 @@ class Director:
         nav = self.navigator
         tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)
         if nav is not None:
-            blocked = False
+            fit = nav.fits(np.concatenate([head_ctx.pelvis_target, tail_xz]))
+            fit = fit[: len(lions)] & fit[len(lions) :]
+            changed = False
+            origins = self.places.copy()  # lions not stepping now stand where they will be
             for i, lion in enumerate(lions):
                 # lions earlier in this batch have already taken their places
-                if nav.safe(int(lion), head_ctx.pelvis_target[i], tail_xz[i], self.places):
-                    self.places[2 * lion] = head_ctx.pelvis_target[i]
-                    self.places[2 * lion + 1] = tail_xz[i]
-                else:
-                    stride[i] = 0.0
-                    blocked = True
-                    self.places[2 * lion] = head_pose[i, [0, 2]]
-                    self.places[2 * lion + 1] = tail_pose[i, [0, 2]]
-            if blocked:  # the blocked lions step on the spot instead
+                froms = np.stack([head_pose[i, [0, 2]], tail_pose[i, [0, 2]]])
+                ends = np.stack([head_ctx.pelvis_target[i], tail_xz[i]])
+                clear = nav.clear_of_lions(int(lion), ends, self.places, froms, origins)
+                if not (fit[i] and clear.all()):
+                    changed = True
+                    ends = self._avoid(
+                        i, int(lion), head_pose, tail_pose, stance_leg, forms, e, facing,
+                        stride, origins,
+                    )  # fmt: skip
+                rows = [2 * lion, 2 * lion + 1]
+                origins[rows] = froms
+                self.places[rows] = ends
+            if changed:  # the blocked lions step aside or on the spot instead
                 head_ctx = lead()
                 tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)
         tail_ctx = behaviours.follow(
@@ -360,6 +369,54 @@ class Director:
         )
         return head_ctx, tail_ctx
 
+    def _avoid(
+        self,
+        i: int,
+        lion: int,
+        head_pose: Array,
+        tail_pose: Array,
+        stance_leg: NDArray[np.int_],
+        forms: NDArray[np.int_],
+        e: Array,
+        facing: Array,
+        stride: Array,
+        origins: Array,
+    ) -> Array:
+        """Local avoidance for row ``i`` (``lion``) of a stance batch whose planned step is
+        blocked: try the navigator's fan of turned steps (one batched lead), take the one it
+        chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot (stride 0).
+        ``origins (N, 2)``: where the dancers' steps of this instant start (see
+        ``Navigator.clear_of_lions``). Returns where the head's and the tail's pelvises
+        settle, ``(2, 2)``."""
+        nav = self.navigator
+        assert nav is not None
+        here = head_pose[i, [0, 2]], tail_pose[i, [0, 2]]
+        if stride[i] <= 0.0:  # turning or arrived: it stays where it is
+            return np.stack(here)
+        yaw = float(head_pose[i, kp.FACING])
+        turns = np.array(nav.FAN)
+        k = 2 * turns.size
+        cand_facing = np.concatenate([yaw + turns, yaw + turns])
+        cand_stride = np.concatenate(
+            [np.full(turns.size, stride[i]), np.full(turns.size, 0.5 * stride[i])]
+        )
+        rows = np.full(k, i)
+        heads = np.full(k, 2 * lion)
+        ctx = behaviours.lead(self.body, head_pose[rows], stance_leg[rows], forms[rows], e[rows],
+                              cand_facing, self._height_offset[heads], self._pelvis_pitch[heads],
+                              cand_stride)  # fmt: skip
+        lions = np.full(k, lion)
+        tails = self._tail_places(lions, tail_pose[rows], ctx.pelvis_target)
+        fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
+        pick = nav.choose(
+            lion, ctx.pelvis_target, tails, fit[:k] & fit[k:], here, self.places, origins
+        )
+        if pick < 0:
+            stride[i] = 0.0
+            return np.stack(here)
+        facing[i], stride[i] = cand_facing[pick], cand_stride[pick]
+        return np.stack([ctx.pelvis_target[pick], tails[pick]])
+
     def _tail_places(self, lions: NDArray[np.int_], tail_pose: Array, heads: Array) -> Array:
         """Where the tails settle ``(M, 2)``: the paper's following point behind the heads'
         new pelvises ``heads (M, 2)``; on a stage, moved onto the head's trail where that
@@ -367,10 +424,12 @@ class Director:
         tail_xz = behaviours.follow_pelvis(tail_pose, heads, self.tail_distance)
         if self.navigator is None:
             return tail_xz
-        for i, lion in enumerate(lions):
-            place = self.navigator.tail_place(int(lion), tail_xz[i], heads[i], self.tail_distance)
-            tail_xz[i] = tail_pose[i, [0, 2]] if place is None else place
-        return tail_xz
+        places = self.navigator.tail_places(
+            [int(lion) for lion in lions], tail_xz, heads, self.tail_distance
+        )
+        stay = np.isnan(places[:, 0])
+        places[stay] = tail_pose[stay][:, [0, 2]]
+        return places
 
     def _schedule_finale(self, cmd: ActionCommand, start: float) -> None:
         """Queue the finale gestures of ``cmd.lion`` from ``start`` seconds, in its tempo."""

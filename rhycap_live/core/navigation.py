@@ -38,6 +38,8 @@ class PlannerLike(Protocol):
         extra: Sequence[tuple[float, float, float]] = (),
     ) -> PlanLike: ...
     def free(self, points: Array) -> NDArray[np.bool_]: ...
+    def prefetch(self, goal: tuple[float, float]) -> bool: ...
+    def potential(self, goal: tuple[float, float], points: Array) -> Array: ...
 
 
 #: How far ahead along the path the head dancer aims (pure pursuit of a reference point).
@@ -69,6 +71,7 @@ class Route:
         goal: where the lion is going, or None to step where it faces.
         path: ``(P, 2)`` the current plan from where it was to the goal, or None.
         reason: why there is no path (None when there is one or no goal).
+        arc: ``(P,)`` arclength of each waypoint of ``path``, metres.
         arrived: the lion reached the goal and played its finale.
         trail: ``(x, z)`` of the head dancer's pelvis at the end of each step, oldest first.
     """
@@ -76,6 +79,7 @@ class Route:
     goal: tuple[float, float] | None = None
     path: Array | None = None
     reason: str | None = None
+    arc: Array | None = None
     arrived: bool = False
     trail: list[tuple[float, float]] = field(default_factory=list)
 
@@ -85,21 +89,28 @@ def _arclength(path: Array) -> Array:
     return np.concatenate([[0.0], np.cumsum(seg)])
 
 
-def project(path: Array, point: Array) -> float:
-    """Arclength (metres from the path's start) of the point of ``path`` nearest ``point``."""
+def nearest(path: Array, point: Array, arc: Array | None = None) -> tuple[float, float]:
+    """Arclength (metres from the path's start) of the point of ``path`` nearest ``point``,
+    and the distance to it (metres). ``arc``: ``_arclength(path)`` if known."""
     a, b = path[:-1], path[1:]
     ab = b - a
     denom = np.maximum(np.sum(ab * ab, axis=1), 1e-18)
     t = np.clip(np.sum((point - a) * ab, axis=1) / denom, 0.0, 1.0)
-    closest = a + t[:, None] * ab
-    k = int(np.argmin(np.linalg.norm(closest - point, axis=1)))
-    s = _arclength(path)
-    return float(s[k] + t[k] * np.sqrt(denom[k]))
+    off = a + t[:, None] * ab - point
+    dist = np.hypot(off[:, 0], off[:, 1])
+    k = int(np.argmin(dist))
+    s = _arclength(path) if arc is None else arc
+    return float(s[k] + t[k] * np.sqrt(denom[k])), float(dist[k])
 
 
-def point_at(path: Array, s: float) -> Array:
+def project(path: Array, point: Array, arc: Array | None = None) -> float:
+    """Arclength (metres from the path's start) of the point of ``path`` nearest ``point``."""
+    return nearest(path, point, arc)[0]
+
+
+def point_at(path: Array, s: float, arc: Array | None = None) -> Array:
     """The point ``(2,)`` of ``path`` at arclength ``s`` (clamped to its ends)."""
-    arc = _arclength(path)
+    arc = _arclength(path) if arc is None else arc
     s = float(np.clip(s, 0.0, arc[-1]))
     k = int(np.clip(np.searchsorted(arc, s, side="right") - 1, 0, len(path) - 2))
     span = arc[k + 1] - arc[k]
@@ -122,6 +133,7 @@ def steer(
     pelvis: Array,
     facing: float,
     advance: float,
+    arc: Array | None = None,
 ) -> Steer:
     """Leading: face the reference point ``LOOKAHEAD`` ahead along the path.
 
@@ -137,12 +149,14 @@ def steer(
         pelvis: ``(2,)`` where the head dancer's pelvis is.
         facing: his current facing yaw.
         advance: how far a full stride moves the pelvis, metres.
+        arc: ``(P,)`` the path's arclengths, if known.
     """
     if goal is None:
         return Steer(facing, 1.0)
     target = np.asarray(goal, dtype=np.float64)
     if path is not None and len(path) >= 2:
-        target = point_at(path, project(path, pelvis) + LOOKAHEAD)
+        arc = _arclength(path) if arc is None else arc
+        target = point_at(path, project(path, pelvis, arc) + LOOKAHEAD, arc)
     to_goal = float(np.hypot(goal[0] - pelvis[0], goal[1] - pelvis[1]))
     direction = target - pelvis
     if np.hypot(direction[0], direction[1]) < 1e-6:
@@ -191,23 +205,38 @@ class PlanRecord:
 class Navigator:
     """The playacting level of a troupe on a stage: goals, plans, leading, safe steps.
 
-    Lions treat each other as moving obstacles: a (re)plan sees the other lions' dancers
-    where their current steps end, and a step that would bring a dancer within two dancer
-    radii of another lion's dancer is not taken (the lion steps on the spot and replans).
-    Lions are handled in index order, so when two want the same place the lower index goes
-    first.
+    Plans see the stage only, so every plan to a goal shares that goal's NF1 field (see
+    ``core.planner.Planner``): a lion is planned when its goal changes, when it has strayed
+    more than ``STRAY`` from its path, and while it has no path. Other lions are moving
+    obstacles handled along the path by local avoidance, not by replanning: a step that
+    would bring a dancer within two dancer radii of another lion's dancer (where their
+    current steps end) is replaced by the best of a fan of other steps (:meth:`choose`:
+    turned up to ``MAX_TURN`` either way, full or half stride, lowest NF1 value at the head's
+    landing), and when none fits the lion steps on the spot. A lion that could not step
+    ``STUCK`` times in a row is replanned once with the other lions' dancers as obstacles
+    (the paper's planner on the grown grid plus discs: a detour, or a reason why there is
+    none). Lions are handled in index order, so when two want the same place the lower index
+    goes first.
 
     Args:
         planner: the stage's planner (its grid is built once and reused by every plan).
-        goals: one goal (or None) per lion.
+        goals: one goal (or None) per lion; their fields are filled here, before the show.
         radius: the dancer's enclosing circle, metres.
     """
 
-    #: Replan a lion among other lions every this many steps (they move).
+    #: Retry a lion without a path every this many steps (a goal walled off by the stage).
     REPLAN_EVERY = 4
+    #: Replan when the head dancer's pelvis is farther than this from its path, metres.
+    STRAY = 0.6
+    #: Replan with the other lions as obstacles after this many blocked steps in a row.
+    STUCK = 3
     #: Other lions' dancers farther than this from a lion's head (metres) are left out of
-    #: its plans.
+    #: its detour plans.
     NEIGHBOURHOOD = 4.0
+    #: The turns (radians, from the head dancer's facing) of the fan of steps tried when the
+    #: planned step is blocked by another lion, in order of preference; each at full and
+    #: half stride.
+    FAN = tuple(np.radians(d) for d in (-20.0, 20.0, -40.0, 40.0, 0.0))
 
     def __init__(
         self, planner: PlannerLike, goals: Sequence[tuple[float, float] | None], radius: float
@@ -216,12 +245,19 @@ class Navigator:
         self.radius = radius
         self.routes = [Route(goal=g) for g in goals]
         self._steps = [0] * len(goals)
-        self._stale = [False] * len(goals)
+        self._blocked = [0] * len(goals)
+        for goal in goals:
+            if goal is not None:
+                planner.prefetch(goal)
+
+    def prefetch(self, goal: tuple[float, float]) -> None:
+        """Fill the field of a goal known ahead (a goal key) now, before the show."""
+        self.planner.prefetch(goal)
 
     def _others(self, lion: int, places: Array) -> list[tuple[float, float, float]]:
         """Discs of the other lions' dancers (``places (N, 2)`` pelvis targets by dancer row)
-        as obstacles for ``lion``'s plan; dancers already touching its head are left out (the
-        step check keeps them apart)."""
+        as obstacles for ``lion``'s detour plan; dancers already touching its head are left
+        out (the step check keeps them apart)."""
         head = places[2 * lion]
         goal = self.routes[lion].goal
         out = []
@@ -240,14 +276,16 @@ class Navigator:
         return out
 
     def replan(self, t: float, lion: int, places: Array) -> PlanRecord | None:
-        """Plan ``lion`` from where its head dancer's step ends to its goal. Returns the record
-        to trace, or None when the lion has no goal or the result did not change."""
+        """Plan ``lion`` from where its head dancer's step ends to its goal (on the stage's
+        shared field; round the other lions too when it is stuck). Returns the record to
+        trace, or None when the lion has no goal or the result did not change."""
         route = self.routes[lion]
-        self._stale[lion] = False
         if route.goal is None:
             return None
         start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
-        plan = self.planner.plan(start, route.goal, self._others(lion, places))
+        extra = self._others(lion, places) if self._blocked[lion] >= self.STUCK else []
+        self._blocked[lion] = 0
+        plan = self.planner.plan(start, route.goal, extra)
         path = None if plan.path is None else np.asarray(plan.path, dtype=np.float64)
         changed = (route.reason != plan.reason) or (
             (path is None) != (route.path is None)
@@ -258,6 +296,7 @@ class Navigator:
             )
         )
         route.path, route.reason = path, plan.reason
+        route.arc = None if path is None or len(path) < 2 else _arclength(path)
         if not changed:
             return None
         return PlanRecord(t, lion, route.goal, plan.path, plan.reason)
@@ -268,7 +307,8 @@ class Navigator:
         route = self.routes[lion]
         route.goal = goal
         route.arrived = False
-        route.path, route.reason = None, None
+        route.path, route.reason, route.arc = None, None, None
+        self._blocked[lion] = 0
         record = self.replan(t, lion, places)
         assert record is not None  # a new goal always gives a record
         return record
@@ -278,35 +318,105 @@ class Navigator:
         route = self.routes[lion]
         if route.arrived:
             return Steer(facing, 0.0)
-        return steer(route.path, route.goal, pelvis, facing, advance)
+        return steer(route.path, route.goal, pelvis, facing, advance, route.arc)
+
+    def fits(self, points: Array) -> NDArray[np.bool_]:
+        """``(M,)``: a dancer fits on the stage at each of ``points (M, 2)`` (one check)."""
+        return self.planner.free(points)
+
+    def clear_of_lions(
+        self,
+        lion: int,
+        points: Array,
+        places: Array,
+        start: Array | None = None,
+        origins: Array | None = None,
+    ) -> NDArray[np.bool_]:
+        """``(M,)``: a dancer of ``lion`` stepping from ``start`` to ``points`` (``(M, 2)``;
+        ``start`` None: standing at ``points``) stays two radii from every dancer of the
+        other lions stepping from ``origins`` to ``places`` (``(N, 2)``; None: standing at
+        ``places``) over the whole step, both moving straight at their steady speed in the
+        same time (a lion whose step is under way counts as standing where it ends)."""
+        others = np.ones(places.shape[0], dtype=np.bool_)
+        others[2 * lion : 2 * lion + 2] = False
+        if not others.any():
+            return np.ones(points.shape[0], dtype=np.bool_)
+        a0 = points if start is None else start
+        b0 = places if origins is None else origins
+        d0 = a0[:, None, :] - b0[others][None, :, :]  # (M, O, 2) apart at the step's start
+        dv = (points - a0)[:, None, :] - (places - b0)[others][None, :, :]  # and its change
+        speed = np.sum(dv * dv, axis=2)
+        when = np.clip(-np.sum(d0 * dv, axis=2) / np.maximum(speed, 1e-18), 0.0, 1.0)
+        gap = d0 + when[..., None] * dv  # closest approach within the step
+        out: NDArray[np.bool_] = np.min(np.hypot(gap[..., 0], gap[..., 1]), axis=1) >= (
+            2.0 * self.radius
+        )
+        return out
 
     def safe(self, lion: int, head: Array, tail: Array, places: Array) -> bool:
         """Whether ``lion``'s dancers may step to ``head`` and ``tail`` ``(2,)``: both fit on
         the stage and stay two radii from every other lion's dancers ``places (N, 2)``."""
-        if not bool(np.all(self.planner.free(np.stack([head, tail])))):
-            return False
-        others = np.array([r for r in range(places.shape[0]) if r // 2 != lion], dtype=np.int_)
-        if others.size == 0:
-            return True
-        gap = 2.0 * self.radius
-        for point in (head, tail):
-            if np.any(np.hypot(*(places[others] - point).T) < gap):
-                self._stale[lion] = True
-                return False
-        return True
+        points = np.stack([head, tail])
+        return bool(np.all(self.fits(points)) and np.all(self.clear_of_lions(lion, points, places)))
+
+    def choose(
+        self,
+        lion: int,
+        heads: Array,
+        tails: Array,
+        fit: NDArray[np.bool_],
+        here: tuple[Array, Array],
+        places: Array,
+        origins: Array,
+    ) -> int:
+        """Local avoidance: of the candidate steps ``heads``/``tails (K, 2)`` (the dancers'
+        new pelvises from ``here``, the head's and the tail's ``(2,)``; ``fit (K,)`` whether
+        both fit on the stage), the one to take: among those clear of the other lions
+        (stepping from ``origins`` to ``places``, see :meth:`clear_of_lions`), the lowest NF1
+        value towards the goal at the head (ties: the first). -1 when none is clear (the
+        lion steps on the spot; then :meth:`blocked` counts it when another lion was in the
+        way of a step that fits the stage)."""
+        k = heads.shape[0]
+        from_head = np.broadcast_to(here[0], (k, 2))
+        from_tail = np.broadcast_to(here[1], (k, 2))
+        ok = fit & self.clear_of_lions(lion, heads, places, from_head, origins)
+        ok &= self.clear_of_lions(lion, tails, places, from_tail, origins)
+        if not ok.any():
+            if fit.any():
+                self._blocked[lion] += 1
+            return -1
+        goal = self.routes[lion].goal
+        if goal is None:
+            return int(np.flatnonzero(ok)[0])
+        value = np.where(ok, self.planner.potential(goal, heads), np.inf)
+        if not np.isfinite(value).any():
+            return int(np.flatnonzero(ok)[0])
+        return int(np.argmin(value))
+
+    def tail_places(
+        self, lions: Sequence[int], tails: Array, heads: Array, distance: float
+    ) -> Array:
+        """Where the tails may stand ``(M, 2)`` (NaN rows: the tail stays put): the paper's
+        points ``tails (M, 2)`` where they fit, else the point of the head's trail
+        ``distance`` from ``heads (M, 2)``."""
+        out = tails.copy()
+        fit = self.fits(tails)
+        for i in np.flatnonzero(~fit):
+            trail = self.routes[lions[int(i)]].trail
+            point = None
+            if trail:
+                point = trail_point(np.asarray(trail, dtype=np.float64), heads[i], distance)
+            if point is not None and bool(self.fits(point[None, :])[0]):
+                out[i] = point
+            else:
+                out[i] = np.nan
+        return out
 
     def tail_place(self, lion: int, tail: Array, head: Array, distance: float) -> Array | None:
         """Where the tail may stand: the paper's point ``tail`` if it fits, else the point of
         the head's trail ``distance`` from ``head``, else None (the tail stays put)."""
-        if bool(self.planner.free(tail[None, :])[0]):
-            return tail
-        trail = self.routes[lion].trail
-        if not trail:
-            return None
-        point = trail_point(np.asarray(trail, dtype=np.float64), head, distance)
-        if point is not None and bool(self.planner.free(point[None, :])[0]):
-            return point
-        return None
+        out = self.tail_places([lion], tail[None, :], head[None, :], distance)[0]
+        return None if np.isnan(out[0]) else out
 
     def stepped(self, lion: int, head: Array) -> bool:
         """Record the end of a step at ``head (2,)``; True when this step reaches the goal."""
@@ -321,12 +431,17 @@ class Navigator:
             return True
         return False
 
-    def wants_replan(self, lion: int) -> bool:
-        """Replan before this step: no path yet (the way may have cleared), blocked by a lion
-        at the last step, or among other lions every ``REPLAN_EVERY`` steps."""
+    def wants_replan(self, lion: int, head: Array | None = None) -> bool:
+        """Replan before this step: no path yet (every ``REPLAN_EVERY`` steps), strayed more
+        than ``STRAY`` from the path (``head (2,)``: where the head dancer stands), or stuck
+        behind other lions ``STUCK`` steps in a row."""
         route = self.routes[lion]
         if route.goal is None or route.arrived:
             return False
-        # lions take turns (offset by index), so a troupe does not replan all at once
-        crowd = len(self.routes) > 1 and (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
-        return route.path is None or self._stale[lion] or crowd
+        if self._blocked[lion] >= self.STUCK:
+            return True
+        if route.path is None:
+            return (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
+        if head is None or len(route.path) < 2:
+            return False
+        return nearest(route.path, head, route.arc)[1] > self.STRAY

@@ -10,9 +10,10 @@ configuration space: every obstacle (and the stage edge) is grown by ``r``.
   are 1-Lipschitz and no point of the square is farther than ``cell * sqrt(2) / 2`` from its
   centre). The run structure the NF1 fill scans is built here too.
 * Query (every :meth:`Planner.plan`): NF1 = the 4-connected wavefront (L1 grid distance)
-  from the goal cell over free cells; a best-first search from the start cell with the NF1
-  value as its priority (8-connected moves, no corner cutting; with an exact NF1 its pops
-  are a steepest descent, which is how it runs); line-of-sight smoothing
+  from the goal cell over free cells (filled once per goal cell and kept, bounded, for every
+  later plan to that cell: see :class:`Planner`); a best-first search from the start cell
+  with the NF1 value as its priority (8-connected moves, no corner cutting; with an exact
+  NF1 its pops are a steepest descent, which is how it runs); line-of-sight smoothing
   (greedy farthest-visible jumps, or the faster "halving") whose segments never leave free
   cells; the exact start and goal as the end points.
 
@@ -45,6 +46,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Final, Literal
@@ -70,6 +72,9 @@ _NEAR: Final = 2  # rings of cells searched to leave an exactly free start off t
 _GALLOP: Final = 64  # farthest probe of the first smoothing batch, in path cells
 _INT32_TOP = 2**31  # scan values must stay below this to work in int32 (else int64)
 _RUNS: Final = 3  # longest run of consecutive waypoints the halving smoothing drops at once
+FIELD_CACHE_BYTES: Final = 64 << 20
+"""Default bound on the NF1 fields a :class:`Planner` keeps (bytes; the least recently used
+go first): 86 fields of a 400 x 480 grid, 270 of a 240 x 280 one."""
 
 
 @dataclass(frozen=True)
@@ -247,9 +252,13 @@ class Planner:
     """Best-first planner for a dancer circle of ``radius`` metres on ``stage``.
 
     The grown occupancy grid (``stage.cell`` metres, covering ``stage.bounds``) and the NF1
-    run structure are built once here and reused by every :meth:`plan`; the NF1 of the last
-    goal cell planned to without ``extra`` discs is kept, so replanning to the same goal
-    skips the fill.
+    run structure are built once here and reused by every :meth:`plan`. The NF1 field of a
+    goal cell over the grown grid (no ``extra`` discs) is filled once and shared by every
+    later plan to that cell, whoever makes it (the lions of a troupe going to one goal, a
+    lion replanning after a detour): up to ``cache_bytes`` of fields are kept, the least
+    recently used dropped first. :meth:`prefetch` fills a goal's field ahead of its plans;
+    :meth:`potential` reads it at points (the navigator's local avoidance). A field is a
+    pure function of the grid and the goal cell, so sharing never changes a plan.
 
     ``smoothing``: ``"greedy"`` (from each waypoint jump to the farthest visible later path
     cell: about two vectorised segment checks per kept waypoint) or ``"halving"`` (drop
@@ -258,7 +267,11 @@ class Planner:
     """
 
     def __init__(
-        self, stage: Stage, radius: float, smoothing: Literal["greedy", "halving"] = "halving"
+        self,
+        stage: Stage,
+        radius: float,
+        smoothing: Literal["greedy", "halving"] = "halving",
+        cache_bytes: int = FIELD_CACHE_BYTES,
     ) -> None:
         if not (math.isfinite(radius) and radius >= 0.0):
             raise ValueError(f"radius must be a finite non-negative number, not {radius!r}")
@@ -289,12 +302,79 @@ class Planner:
         """(H, W) read-only: True where the dancer's centre may not be (grown grid)."""
         self._field = _Field(blocked)
         self._pad = self._padded(blocked)
-        self._cache: tuple[int, NDArray[np.int32]] | None = None  # (goal cell, padded NF1)
+        self.cache_bytes = int(cache_bytes)
+        # goal cell (flat row * W + col) -> padded NF1 over the grown grid, oldest use first
+        self._fields: OrderedDict[int, NDArray[np.int32]] = OrderedDict()
+        self.fills = 0
+        """How many NF1 fields this planner has filled (the rest of its plans shared one)."""
 
     def forget(self) -> None:
-        """Drop the NF1 kept for the last goal, so the next plan fills it afresh (the
-        benchmark times whole replans this way)."""
-        self._cache = None
+        """Drop every NF1 field kept, so the next plan fills its own afresh (the benchmark
+        times whole replans this way)."""
+        self._fields.clear()
+
+    def _goal_field(self, goal_flat: int) -> NDArray[np.int32]:
+        """The padded NF1 of the grown grid towards flat cell ``goal_flat``: the kept one
+        (then marked as just used) or a fresh fill, kept within ``cache_bytes``."""
+        nf = self._fields.get(goal_flat)
+        if nf is not None:
+            self._fields.move_to_end(goal_flat)
+            return nf
+        nf = self._field.fill(goal_flat)
+        nf.flags.writeable = False
+        self.fills += 1
+        self._fields[goal_flat] = nf
+        while len(self._fields) > 1 and len(self._fields) * nf.nbytes > self.cache_bytes:
+            self._fields.popitem(last=False)
+        return nf
+
+    def _goal_cell(self, goal: tuple[float, float]) -> int | None:
+        """The flat cell ``row * W + col`` a plan to ``goal`` (world ``(x, z)``) takes its
+        field from, or None when the goal cannot be planned to (off the stage, not free)."""
+        end = np.array([goal], dtype=np.float64)
+        if not np.all(np.isfinite(end)) or self.stage.edge_distance(end)[0] < 0.0:
+            return None
+        uv = self._uv(end)[0]
+        h, w = self.shape
+        w2 = w + 2
+        col, row = min(math.floor(uv[0]), w - 1), min(math.floor(uv[1]), h - 1)
+        own = (row + 1) * w2 + col + 1
+        if self._pad[own]:
+            if self._why_not_free(end[0], np.zeros((0, 3))) is not None:
+                return None
+            own = self._link(uv, row, col, self._pad, np.zeros((0, 3)))
+            if own < 0:
+                return None
+        return int((own // w2 - 1) * w + own % w2 - 1)
+
+    def prefetch(self, goal: tuple[float, float]) -> bool:
+        """Fill (and keep) the NF1 field of ``goal`` now, so the plans to it later share it
+        (a stage's goals and goal keys are known before the show starts). False when the
+        goal cannot be planned to (plans to it give the reason)."""
+        cell = self._goal_cell(goal)
+        if cell is None:
+            return False
+        self._goal_field(cell)
+        return True
+
+    def potential(self, goal: tuple[float, float], points: ArrayLike) -> Array:
+        """The NF1 value towards ``goal`` at each of ``points (M, 2)`` (world ``(x, z)``),
+        in metres (grid steps times the cell): ``inf`` off the grid, on blocked cells and
+        where the goal is unreachable. Uses (and keeps) the goal's shared field."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        out = np.full(pts.shape[0], np.inf)
+        cell = self._goal_cell(goal)
+        if cell is None:
+            return out
+        nf = self._goal_field(cell)
+        uv = np.floor(self._uv(pts))
+        h, w = self.shape
+        ok = np.isfinite(uv).all(axis=1) & (uv[:, 0] >= 0) & (uv[:, 0] < w)
+        ok &= (uv[:, 1] >= 0) & (uv[:, 1] < h)
+        flat = (uv[ok, 1].astype(np.int64) + 1) * (w + 2) + uv[ok, 0].astype(np.int64) + 1
+        value = nf[flat].astype(np.float64)
+        out[ok] = np.where(value < NF1_UNREACHED, value * self.cell, np.inf)
+        return out
 
     # -- grid ------------------------------------------------------------------------------
 
@@ -463,11 +543,7 @@ class Planner:
 
         goal_flat = (goal_cell // w2 - 1) * self.shape[1] + goal_cell % w2 - 1
         if stamped is None:
-            if self._cache is not None and self._cache[0] == goal_flat:
-                nf = self._cache[1]
-            else:
-                nf = self._field.fill(goal_flat)
-                self._cache = (goal_flat, nf)
+            nf = self._goal_field(goal_flat)
         else:
             nf = self._field.fill(goal_flat, stamped)
         if nf[start_cell] >= NF1_UNREACHED:
