@@ -20,9 +20,12 @@ Three measurements, all timed with :func:`time.perf_counter`:
 - **director**: frames per second of ``Director.advance`` for troupes of 1, 8 and 32 lions
   walking ``plays/procession.toml`` (repeated) at 60 fps of simulated time across a 20 m x
   24 m stage (400 x 480 cells: room for 32 lions in rows that do not wall each other in)
-  with 20 random discs, each lion to its place in the same formation at the far end;
-  replans happen along the way (lions are moving obstacles to each other, replanned every
-  few steps) and are counted and timed.
+  with 20 random discs, each lion to its place in the same formation at the far end, the
+  formation's goals moving at two goal keys (every lion replans in that frame); other
+  lions are avoided along the path (no replans for them unless a lion is stuck); plans
+  are counted and timed. The largest troupe gives the **frame work** verdict of issue 10:
+  32 lions, p99 <= 4 ms and max <= 12 ms per frame (:func:`troupe_frame_work` returns that
+  row for the summary table of all targets).
 
 Targets: a replan within 5 ms at 240 x 240 and within 20 ms at 512 x 512 (the median), at
 least 50 times as fast as pathfinding's A*, and no slower than 1.5 times scipy's BFS with
@@ -631,6 +634,7 @@ def bench_director(
     counter = CountingPlanner(inner)
     nav.planner = counter
     times = np.empty(frames)
+    kind = np.zeros(frames, dtype=np.int64)  # 0 nothing started, 1 actions, 2 (re)plans
     traced = 0
     for k in range(frames):
         t = k / fps
@@ -638,6 +642,7 @@ def bench_director(
         frame = director.advance(t)
         times[k] = clock() - t0
         traced += len(frame.plans)
+        kind[k] = 2 if frame.plans else (1 if frame.actions else 0)
     heads = director.places[0::2]
     travelled = np.hypot(*(heads - np.array([s.start[:2] for s in stage.lions])).T)
     ms = times * 1e3
@@ -657,6 +662,10 @@ def bench_director(
         "ms_max": float(ms.max()),
         "frame_pass": bool(np.percentile(ms, 99) <= FRAME_P99_MS and ms.max() <= FRAME_MAX_MS),
         "goal_keys": len(goals),
+        "ms_max_by_kind": {
+            name: float(ms[kind == code].max()) if np.any(kind == code) else None
+            for code, name in enumerate(("quiet", "actions", "plans"))
+        },
         "ms_mean": float(ms.mean()),
         "fps": frames / total,
         "plans": counter.plans,
@@ -779,17 +788,19 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
         f"director on a stage: {first['seconds']:.1f} s of {PROCESSION} at"
         f" {first['fps_sim']:g} fps ({first['frames']} frames) per troupe, grid"
         f" {first['grid'][0]}x{first['grid'][1]} with {first['obstacles']} discs;",
-        "  lions in rows at the south end, each to its place at the north end;"
-        " timing Director.advance (replans included)",
+        "  lions in rows at the south end, each to its place at the north end (moved at the"
+        f" goal keys, beats {', '.join(f'{b:g}' for b in GOAL_KEYS)}); timing Director.advance"
+        " (replans included)",
         "  fps = frames / time in advance; plans = Planner.plan calls in the timed frames"
         " (their total ms and share of the time);",
-        "  setup = build_director (grid build + each lion's first plan), once, not in the frames",
-        f"  {'lions':>5}  {'ms/frame median':>15}  {'p95':>6}  {'max':>7}  {'fps':>5}"
+        "  setup = build_director and scheduling (grid build, the goals' NF1 fields, each lion's"
+        " first plan), once, not in the frames",
+        f"  {'lions':>5}  {'ms/frame median':>15}  {'p99':>6}  {'max':>7}  {'fps':>5}"
         f"  {'plans':>5}  {'plan ms':>7}  {'share':>5}  {'setup ms':>8}  {'moved m':>7}",
     ]
     for r in rows:
         lines.append(
-            f"  {r['lions']:>5}  {r['ms_median']:>15.2f}  {r['ms_p95']:>6.2f}"
+            f"  {r['lions']:>5}  {r['ms_median']:>15.2f}  {r['ms_p99']:>6.2f}"
             f"  {r['ms_max']:>7.1f}  {r['fps']:>5.0f}  {r['plans']:>5}  {r['plan_ms_total']:>7.0f}"
             f"  {100 * r['plan_share']:>4.0f}%  {r['setup_ms']:>8.1f}"
             f"  {r['travelled_m_mean']:>7.2f}"
@@ -800,9 +811,49 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def troupe_frame_work(
+    lions: int = FRAME_LIONS, seconds: float = DIRECTOR_SECONDS
+) -> dict[str, Any]:
+    """The frame-work row of issue 10's budget table: ``lions`` lions on the troupe stage
+    with moving goals, ``seconds`` of the procession at 60 fps, ``Director.advance`` timed
+    (replans included). Returns ``lions``, ``p50_ms``, ``p99_ms``, ``max_ms``,
+    ``plan_share`` (of the frame time), ``p99_target_ms``, ``max_target_ms`` and ``pass``."""
+    r = bench_director(troupe_stage(lions), seconds)
+    return {
+        "lions": lions,
+        "p50_ms": r["ms_median"],
+        "p99_ms": r["ms_p99"],
+        "max_ms": r["ms_max"],
+        "plan_share": r["plan_share"],
+        "p99_target_ms": FRAME_P99_MS,
+        "max_target_ms": FRAME_MAX_MS,
+        "pass": r["frame_pass"],
+    }
+
+
+def frame_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """The frame-work verdict (issue 10's budget) for the largest troupe measured."""
+    r = max(rows, key=lambda row: row["lions"])
+    by = r["ms_max_by_kind"]
+    shown = ", ".join(f"{k} {'-' if v is None else f'{v:.1f}'}" for k, v in by.items())
+    verdict = "PASS" if r["frame_pass"] else "FAIL"
+    if r["lions"] != FRAME_LIONS:
+        verdict += f" (target is for {FRAME_LIONS} lions)"
+    return [
+        f"frame work, {r['lions']} lions on the troupe stage with moving goals ({r['goal_keys']}"
+        f" goal keys), replans included: p50 {r['ms_median']:.2f} ms, p99 {r['ms_p99']:.2f} ms,"
+        f" max {r['ms_max']:.1f} ms; target p99 <= {FRAME_P99_MS:g} ms, max <= {FRAME_MAX_MS:g}"
+        f" ms: {verdict}",
+        f"  max ms by frame: {shown} (quiet: no action started; plans: a goal moved);"
+        f" replans {100 * r['plan_share']:.0f}% of the time; NF1 fields filled before the show"
+        f" {r['fields_setup']}, in the frames {r['fields_in_frames']}",
+    ]
+
+
 def report_lines(res: dict[str, Any]) -> list[str]:
     """Both tables of :func:`bench_planner`."""
-    return [*grid_lines(res["grids"]), "", *director_lines(res["director"])]
+    director = res["director"]
+    return [*grid_lines(res["grids"]), "", *director_lines(director), *frame_lines(director)]
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -338,12 +338,18 @@ class Director:
             fit = fit[: len(lions)] & fit[len(lions) :]
             changed = False
             origins = self.places.copy()  # lions not stepping now stand where they will be
+            step = np.concatenate([head_ctx.pelvis_target - head_pose[:, [0, 2]],
+                                   tail_xz - tail_pose[:, [0, 2]]])  # fmt: skip
+            alone = nav.apart(lions, origins, float(np.max(np.hypot(*step.T))))
             for i, lion in enumerate(lions):
                 # lions earlier in this batch have already taken their places
                 froms = np.stack([head_pose[i, [0, 2]], tail_pose[i, [0, 2]]])
                 ends = np.stack([head_ctx.pelvis_target[i], tail_xz[i]])
-                clear = nav.clear_of_lions(int(lion), ends, self.places, froms, origins)
-                if not (fit[i] and clear.all()):
+                clear = (
+                    alone[i]
+                    or nav.clear_of_lions(int(lion), ends, self.places, froms, origins).all()
+                )
+                if not (fit[i] and clear):
                     changed = True
                     ends = self._avoid(
                         i, int(lion), head_pose, tail_pose, stance_leg, forms, e, facing,
@@ -413,8 +419,10 @@ class Director:
         )
         if pick < 0:
             stride[i] = 0.0
+            nav.obstructed(lion, here[0])
             return np.stack(here)
         facing[i], stride[i] = cand_facing[pick], cand_stride[pick]
+        nav.obstructed(lion, ctx.pelvis_target[pick])
         return np.stack([ctx.pelvis_target[pick], tails[pick]])
 
     def _tail_places(self, lions: NDArray[np.int_], tail_pose: Array, heads: Array) -> Array:

@@ -212,11 +212,12 @@ class Navigator:
     would bring a dancer within two dancer radii of another lion's dancer (where their
     current steps end) is replaced by the best of a fan of other steps (:meth:`choose`:
     turned up to ``MAX_TURN`` either way, full or half stride, lowest NF1 value at the head's
-    landing), and when none fits the lion steps on the spot. A lion that could not step
-    ``STUCK`` times in a row is replanned once with the other lions' dancers as obstacles
-    (the paper's planner on the grown grid plus discs: a detour, or a reason why there is
-    none). Lions are handled in index order, so when two want the same place the lower index
-    goes first.
+    landing), and when none fits the lion steps on the spot. A lion obstructed ``STUCK``
+    times without coming nearer its goal (a greedy fan is caught in front of a standing
+    lion: the potential field's local minimum) is replanned once with the other lions'
+    dancers as obstacles (the paper's planner on the grown grid plus discs: a detour, or a
+    reason why there is none). Lions are handled in index order, so when two want the same
+    place the lower index goes first.
 
     Args:
         planner: the stage's planner (its grid is built once and reused by every plan).
@@ -228,8 +229,12 @@ class Navigator:
     REPLAN_EVERY = 4
     #: Replan when the head dancer's pelvis is farther than this from its path, metres.
     STRAY = 0.6
-    #: Replan with the other lions as obstacles after this many blocked steps in a row.
+    #: Replan with the other lions as obstacles after this many steps obstructed by other
+    #: lions that brought the lion no nearer its goal.
     STUCK = 3
+    #: How much nearer its goal (metres of NF1) an obstructed step must bring a lion to
+    #: count as progress.
+    PROGRESS = 0.15
     #: Other lions' dancers farther than this from a lion's head (metres) are left out of
     #: its detour plans.
     NEIGHBOURHOOD = 4.0
@@ -246,6 +251,7 @@ class Navigator:
         self.routes = [Route(goal=g) for g in goals]
         self._steps = [0] * len(goals)
         self._blocked = [0] * len(goals)
+        self._best = [np.inf] * len(goals)  # lowest NF1 value at the head since the plan
         for goal in goals:
             if goal is not None:
                 planner.prefetch(goal)
@@ -285,6 +291,7 @@ class Navigator:
         start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
         extra = self._others(lion, places) if self._blocked[lion] >= self.STUCK else []
         self._blocked[lion] = 0
+        self._best[lion] = np.inf
         plan = self.planner.plan(start, route.goal, extra)
         path = None if plan.path is None else np.asarray(plan.path, dtype=np.float64)
         changed = (route.reason != plan.reason) or (
@@ -353,6 +360,21 @@ class Navigator:
         )
         return out
 
+    def apart(self, lions: NDArray[np.int_], places: Array, step: float) -> NDArray[np.bool_]:
+        """``(M,)``: each of ``lions`` stands so far from every other lion's dancers
+        (``places (N, 2)``) that no step of this instant can bring them within two radii:
+        farther than ``2 r + 3 step + 0.3`` (``step``: the longest move of a dancer's
+        planned step now; a step of the avoidance fan moves no farther, and a tail moved
+        onto the head's trail stays near it). :meth:`clear_of_lions` would say True for
+        these, so the director skips it."""
+        d = places[:, None, :] - places[None, :, :]
+        dist = np.hypot(d[..., 0], d[..., 1])  # (N, N)
+        owner = np.arange(places.shape[0]) // 2
+        dist[owner[:, None] == owner[None, :]] = np.inf
+        near = np.min(dist, axis=1).reshape(-1, 2).min(axis=1)  # (lions,) nearest other dancer
+        out: NDArray[np.bool_] = near[lions] > 2.0 * self.radius + 3.0 * step + 0.3
+        return out
+
     def safe(self, lion: int, head: Array, tail: Array, places: Array) -> bool:
         """Whether ``lion``'s dancers may step to ``head`` and ``tail`` ``(2,)``: both fit on
         the stage and stay two radii from every other lion's dancers ``places (N, 2)``."""
@@ -374,16 +396,13 @@ class Navigator:
         both fit on the stage), the one to take: among those clear of the other lions
         (stepping from ``origins`` to ``places``, see :meth:`clear_of_lions`), the lowest NF1
         value towards the goal at the head (ties: the first). -1 when none is clear (the
-        lion steps on the spot; then :meth:`blocked` counts it when another lion was in the
-        way of a step that fits the stage)."""
+        lion steps on the spot)."""
         k = heads.shape[0]
         from_head = np.broadcast_to(here[0], (k, 2))
         from_tail = np.broadcast_to(here[1], (k, 2))
         ok = fit & self.clear_of_lions(lion, heads, places, from_head, origins)
         ok &= self.clear_of_lions(lion, tails, places, from_tail, origins)
         if not ok.any():
-            if fit.any():
-                self._blocked[lion] += 1
             return -1
         goal = self.routes[lion].goal
         if goal is None:
@@ -392,6 +411,21 @@ class Navigator:
         if not np.isfinite(value).any():
             return int(np.flatnonzero(ok)[0])
         return int(np.argmin(value))
+
+    def obstructed(self, lion: int, head: Array) -> None:
+        """Record that another lion was in the way of ``lion``'s planned step and where its
+        head dancer goes instead (``head (2,)``): a step that brings it no nearer its goal
+        (by ``PROGRESS`` of NF1 value) than it has been since its last plan counts towards
+        ``STUCK``
+        (the greedy fan is caught in front of the other lion: a plan round it follows)."""
+        goal = self.routes[lion].goal
+        if goal is None:
+            return
+        value = float(self.planner.potential(goal, head[None, :])[0])
+        if value < self._best[lion] - self.PROGRESS:
+            self._best[lion] = value
+        else:
+            self._blocked[lion] += 1
 
     def tail_places(
         self, lions: Sequence[int], tails: Array, heads: Array, distance: float

@@ -14,6 +14,7 @@ import pytest
 from rhycap_live.bench.planner import (
     bench_director,
     bench_grid,
+    frame_lines,
     import_csgraph,
     import_pathfinding,
     run,
@@ -31,8 +32,9 @@ OURS_KEYS = {
 }  # fmt: skip
 DIRECTOR_KEYS = {
     "lions", "dancers", "grid", "obstacles", "frames", "fps_sim", "seconds", "setup_ms",
-    "ms_median", "ms_p95", "ms_max", "ms_mean", "fps", "plans", "plans_failed",
+    "ms_median", "ms_p95", "ms_p99", "ms_max", "ms_mean", "fps", "plans", "plans_failed",
     "plans_traced", "plan_ms_total", "plan_share", "arrived", "travelled_m_mean", "wall_s",
+    "frame_pass", "goal_keys", "ms_max_by_kind", "fields_setup", "fields_in_frames",
 }  # fmt: skip
 
 
@@ -70,15 +72,23 @@ def test_bench_grid_small_agrees_with_the_peers() -> None:
 
 
 def test_bench_director_small_troupe() -> None:
-    stage = troupe_stage(2, width=6.0, depth=12.0, discs=2, capacity=2)
+    stage = troupe_stage(2, width=6.0, depth=12.0, discs=2, capacity=2, goal_keys=(1.0,))
     assert len(stage.lions) == 2 and len(stage.obstacles) == 2
-    res = bench_director(stage, seconds=0.25, warmup=1)
+    assert all(len(spec.goal_keys) == 1 for spec in stage.lions)
+    res = bench_director(stage, seconds=0.75, warmup=1)
     assert set(res) == DIRECTOR_KEYS
-    assert (res["lions"], res["dancers"], res["frames"]) == (2, 4, 15)
+    assert (res["lions"], res["dancers"], res["frames"]) == (2, 4, 45)
     assert res["grid"] == [240, 120]
     assert res["plans_failed"] <= res["plans"]
-    assert res["ms_median"] <= res["ms_p95"] <= res["ms_max"]
+    assert res["ms_median"] <= res["ms_p95"] <= res["ms_p99"] <= res["ms_max"]
     assert _positive(res["fps"]) and 0.0 <= res["plan_share"] <= 1.0
+    # the goal key (beat 1, inside the 0.75 s at 112 bpm) replans both lions in the frames,
+    # on the fields filled when it was scheduled: none is filled in the frames
+    assert res["goal_keys"] == 2 and res["plans"] >= 2 and res["plans_traced"] >= 2
+    assert res["fields_setup"] == 4 and res["fields_in_frames"] == 0
+    assert res["ms_max_by_kind"]["plans"] is not None
+    lines = frame_lines([res])
+    assert "frame work, 2 lions" in lines[0] and "(target is for 32 lions)" in lines[0]
 
 
 def test_run_rejects_bad_arguments() -> None:

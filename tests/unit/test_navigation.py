@@ -192,3 +192,77 @@ def test_a_pad_gesture_plays_over_the_finale(corner_run: list[Frame]) -> None:
     at = [a for f in frames for a in f.actions if a.kind == "gesture" and a.dancer == 0
           and abs(a.t_start - second.t_start) < 1e-9]  # fmt: skip
     assert [a.source for a in at] == ["midi"] and at[0].code == "4194"
+
+
+def test_a_lion_standing_across_the_path_is_avoided() -> None:
+    """Local avoidance: the walker steps round a lion standing across its straight path (on
+    its own goal: it marks time) and reaches its goal. The other lion never makes it replan
+    while it moves on; caught in front of it (the greedy fan's local minimum) it is planned
+    round it once. No dancer of one lion comes within two radii of the other's at a step's
+    end."""
+    stage = Stage((-4.0, -5.0, 4.0, 5.0), 0.05, (),
+                  (LionSpec((0.0, -3.5, 0.0), goal=(0.0, 3.5)),
+                   LionSpec((0.1, 0.0, np.pi / 2), goal=(0.1, 0.0))))  # fmt: skip
+    frames = run_stage(stage, 40.0)
+    plans = [p for f in frames for p in f.plans]
+    assert [(p.lion, p.t) for p in plans[:2]] == [(0, 0.0), (1, 0.0)]
+    detours = plans[2:]
+    assert len(detours) == 1 and detours[0].lion == 0 and detours[0].path is not None
+    assert any(x > 0.9 for x, _ in detours[0].path)  # round the standing lion's head
+    p = pelvises(frames)
+    times = np.array([f.t for f in frames])
+    assert np.linalg.norm(p[:, 0] - np.array([0.0, 3.5]), axis=1).min() < ARRIVAL + 0.05
+    ends = [int(np.argmin(np.abs(times - t))) for t in step_ends(frames, 0) if t <= times[-1]]
+    for a in (0, 1):
+        for b in (2, 3):
+            gap = np.linalg.norm(p[ends, a] - p[ends, b], axis=1)
+            assert gap.min() > 2.0 * R - 0.05
+    # and on every frame the dancers stay clearly apart (mid-step included)
+    assert min(np.linalg.norm(p[:, a] - p[:, b], axis=1).min() for a in (0, 1)
+               for b in (2, 3)) > 1.5 * R  # fmt: skip
+
+
+def test_a_lion_stuck_behind_another_in_a_corridor_replans_and_says_why() -> None:
+    """A corridor one lion wide, another lion standing in it: the fan finds no step, and
+    after ``STUCK`` blocked steps the walker is planned round the other lions, which walls
+    its goal off: the plan line gives the reason (and the walker stays where it is)."""
+    walls = (Box(-4.0, -5.0, -0.6, 5.0), Box(0.6, -5.0, 4.0, 5.0))
+    stage = Stage((-4.0, -5.0, 4.0, 5.0), 0.05, walls,
+                  (LionSpec((0.0, -3.5, 0.0), goal=(0.0, 3.5)),
+                   LionSpec((0.0, -1.0, 0.0), goal=(0.0, -1.0))))  # fmt: skip
+    frames = run_stage(stage, 12.0)
+    plans = [p for f in frames for p in f.plans]
+    assert plans[0].t == 0.0 and plans[0].path is not None
+    stuck = [p for p in plans[1:] if p.path is None]
+    assert stuck and stuck[0].lion == 0
+    assert "walled off" in (stuck[0].reason or "") and "temporary" in (stuck[0].reason or "")
+    head = pelvises(frames)[:, 0]
+    assert head[:, 1].max() < -1.0 - 2.0 * R + 0.05
+
+
+def test_a_troupe_with_moving_goals_is_deterministic_and_keeps_apart() -> None:
+    """Eight lions on a small troupe stage whose goals move at a goal key: two runs give
+    the same frames bit for bit; the lions replan when the goals move (every lion at once)
+    and not because of each other; at step ends no two lions' dancers overlap."""
+    from rhycap_live.bench.planner import troupe_stage
+
+    stage = troupe_stage(8, width=12.0, depth=16.0, discs=4, capacity=8, goal_keys=(4.0,))
+    keys = [GoalCommand(k.beat * 60.0 / 112.0, lion, k.at)
+            for lion, spec in enumerate(stage.lions) for k in spec.goal_keys]  # fmt: skip
+    a = run_stage(stage, 6.0, keys)
+    b = run_stage(stage, 6.0, keys)
+    assert np.array_equal(pelvises(a), pelvises(b))
+    assert [f.plans for f in a] == [f.plans for f in b]
+    plans = [p for f in a for p in f.plans]
+    moved = [p for p in plans if p.t > 0.0]
+    assert sorted(p.lion for p in moved) == list(range(8))  # each lion once: the goal key
+    assert all(p.t == pytest.approx(4.0 * 60.0 / 112.0) for p in moved)
+    p = pelvises(a)
+    times = np.array([f.t for f in a])
+    ends = sorted({int(np.argmin(np.abs(times - t))) for t in step_ends(a, 0)})
+    q = p[ends]  # (E, 16, 2)
+    for i in range(8):
+        for j in range(i + 1, 8):
+            for di in (2 * i, 2 * i + 1):
+                for dj in (2 * j, 2 * j + 1):
+                    assert np.linalg.norm(q[:, di] - q[:, dj], axis=1).min() > 2.0 * R - 0.05

@@ -474,3 +474,65 @@ def test_a_goal_inside_an_obstacle_is_never_moved() -> None:
         plan = planner.plan((0.5, 0.5), goal)
         assert plan.path is None and plan.goal == goal
         assert plan.reason is not None and "obstacle" in plan.reason
+
+
+# -- shared fields -------------------------------------------------------------------------
+
+
+def test_plans_to_one_goal_share_its_field_and_sharing_changes_no_plan() -> None:
+    stage = two_doors()
+    shared = Planner(stage, 0.3)
+    goal = (2.0, 5.0)
+    starts = [(2.0, 1.0), (8.0, 1.0), (5.0, 0.8)]
+    plans = [shared.plan(s, goal) for s in starts]
+    assert shared.fills == 1  # one NF1 fill for the three lions going there
+    for s, plan in zip(starts, plans, strict=True):
+        alone = Planner(stage, 0.3).plan(s, goal)  # a planner of its own: a fresh fill
+        assert plan == alone and plan.path is not None
+    # a plan round a temporary obstacle fills its own field and leaves the shared one alone
+    around = shared.plan(starts[0], goal, extra=[(2.0, 3.0, 0.4)])
+    assert around.path is not None and shared.fills == 1
+    assert shared.plan(starts[0], goal) == plans[0]
+
+
+def test_prefetch_fills_once_and_refuses_what_cannot_be_planned_to() -> None:
+    planner = Planner(two_doors(), 0.3)
+    assert planner.prefetch((2.0, 5.0)) and planner.fills == 1
+    assert planner.prefetch((2.0, 5.0)) and planner.fills == 1
+    planner.plan((8.0, 1.0), (2.0, 5.0))
+    assert planner.fills == 1
+    assert not planner.prefetch((4.0, 3.0))  # inside the wall
+    assert not planner.prefetch((20.0, 3.0))  # off the stage
+    assert planner.fills == 1
+
+
+def test_the_field_cache_keeps_its_bound_and_drops_the_least_recently_used() -> None:
+    stage = two_doors()
+    one = Planner(stage, 0.3).nf1((10, 10)).size + 2 * (sum(Planner(stage, 0.3).shape) + 2)
+    planner = Planner(stage, 0.3, cache_bytes=2 * 4 * one)  # two padded int32 fields
+    goals = [(1.0, 1.0), (5.0, 1.0), (9.0, 1.0)]
+    for g in goals:
+        planner.prefetch(g)
+    assert planner.fills == 3
+    planner.prefetch(goals[2])
+    planner.prefetch(goals[1])  # both still kept
+    assert planner.fills == 3
+    planner.prefetch(goals[0])  # was dropped first
+    assert planner.fills == 4
+
+
+def test_potential_reads_the_goal_field_in_metres() -> None:
+    stage = two_doors()
+    planner = Planner(stage, 0.3)
+    goal = (2.0, 5.0)
+    goal_cell = planner.cell_of(goal)
+    assert goal_cell is not None
+    nf = planner.nf1(goal_cell)
+    points = np.array([[2.0, 1.0], [8.0, 1.0], [4.0, 3.0], [-1.0, 1.0]])
+    value = planner.potential(goal, points)
+    for p, v in zip(points[:2], value[:2], strict=True):
+        cell = planner.cell_of(p)
+        assert cell is not None and v == pytest.approx(nf[cell] * stage.cell)
+    assert np.isinf(value[2]) and np.isinf(value[3])  # in the wall, off the stage
+    assert value[0] < value[1]  # the near door is nearer
+    assert np.isinf(planner.potential((4.0, 3.0), points)).all()  # a goal in the wall
