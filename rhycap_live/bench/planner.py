@@ -674,6 +674,7 @@ def bench_director(
         "plan_ms_total": counter.seconds * 1e3,
         "fields_setup": fills,
         "fields_in_frames": inner.fills - fills,
+        "plans_ahead_used": nav.ahead_used,
         "plan_share": counter.seconds / total,
         "arrived": sum(r.arrived for r in nav.routes),
         "travelled_m_mean": float(travelled.mean()),
@@ -846,7 +847,8 @@ def frame_lines(rows: list[dict[str, Any]]) -> list[str]:
         f" ms: {verdict}",
         f"  max ms by frame: {shown} (quiet: no action started; plans: a goal moved);"
         f" replans {100 * r['plan_share']:.0f}% of the time; NF1 fields filled before the show"
-        f" {r['fields_setup']}, in the frames {r['fields_in_frames']}",
+        f" {r['fields_setup']}, in the frames {r['fields_in_frames']}; goal plans made ahead in"
+        f" quiet frames {r['plans_ahead_used']} of {r['goal_keys']}",
     ]
 
 

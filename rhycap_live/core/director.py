@@ -47,6 +47,9 @@ _PRECEDENCE = {"midi": 0, "key": 0, "finale": 1, "play": 2, "phrase": 2}
 GOAL_STEP = 2.5
 #: Commands due within this much of ``t`` count as due (guards float rounding of k / fps).
 _DUE_EPS = 1e-9
+#: Plans made ahead per quiet frame for goal commands whose start is already known (see
+#: ``Director._plan_ahead``).
+PLANS_AHEAD = 1
 
 
 @dataclass(frozen=True)
@@ -160,6 +163,7 @@ class Director:
         self.places = lower[:, [0, 2]].copy()
         self._homes = [(s.x, s.z) for s in starts]
         self._plans: list[PlanRecord] = []
+        self._goals_ahead: list[tuple[float, int, int, tuple[float, float]]] = []
         self._busy: dict[tuple[int, str], float] = {}
         #: Commands that came while their dancer was busy with an action of their kind.
         self.skipped: list[ActionCommand] = []
@@ -176,6 +180,7 @@ class Director:
                 raise ValueError(f"command for lion {cmd.lion}, troupe has {self.lions}")
             if isinstance(cmd, GoalCommand) and cmd.goal is not None and self.navigator:
                 self.navigator.prefetch(cmd.goal)  # its field, before the show (goal keys)
+                heapq.heappush(self._goals_ahead, (cmd.t, self._seq, cmd.lion, cmd.goal))
             heapq.heappush(self._queue, (cmd.t, self._seq, cmd))
             self._seq += 1
 
@@ -206,8 +211,31 @@ class Director:
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
         poses = self.solver.solve(lower, upper)
+        if not records:
+            self._plan_ahead(t)
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(lower[:, kp.FACING]), tuple(records), plans)
+
+    def _plan_ahead(self, t: float) -> None:
+        """In a frame that started nothing, plan up to ``PLANS_AHEAD`` of the queued goal
+        commands (absolute goals) whose lion cannot start a step before them (the goal is
+        due by the end of its current step), so its start is known: where that step ends.
+        ``Navigator.set_goal`` then takes the plan made ahead if its start and goal are the
+        same, bit for bit, and plans afresh otherwise. A plan is a pure function of its
+        start and goal, so this moves work out of the goal's frame and never changes a
+        result (whatever the frame rate)."""
+        nav = self.navigator
+        ahead = self._goals_ahead
+        while ahead and ahead[0][0] <= t + _DUE_EPS:
+            heapq.heappop(ahead)
+        if nav is None or not ahead:
+            return
+        budget = PLANS_AHEAD
+        for t_goal, _, lion, goal in sorted(ahead):
+            if budget <= 0:
+                break
+            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS:
+                budget -= nav.plan_ahead(lion, self.places, goal)
 
     def busy_until(self, lion: int, kind: str) -> float:
         """When ``lion``'s current action of ``kind`` ends (seconds; -inf if none yet)."""

@@ -252,6 +252,10 @@ class Navigator:
         self._steps = [0] * len(goals)
         self._blocked = [0] * len(goals)
         self._best = [np.inf] * len(goals)  # lowest NF1 value at the head since the plan
+        # plans made ahead: (lion, start, goal) -> plan (see ``plan_ahead``)
+        self._ahead: dict[tuple[int, tuple[float, float], tuple[float, float]], PlanLike] = {}
+        self.ahead_used = 0
+        """How many plans made ahead (:meth:`plan_ahead`) a goal command has used."""
         for goal in goals:
             if goal is not None:
                 planner.prefetch(goal)
@@ -281,6 +285,20 @@ class Navigator:
                 out.append((x, z, self.radius))
         return out
 
+    def plan_ahead(self, lion: int, places: Array, goal: tuple[float, float]) -> bool:
+        """Plan ``lion`` from where its head dancer's step ends (``places (N, 2)``) to
+        ``goal`` now, for a goal command due later (the director calls this in quiet
+        frames). Kept until that command uses it; an older plan ahead of the lion to the same
+        goal is dropped. False when that plan is kept already (nothing was done)."""
+        start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
+        key = (lion, start, goal)
+        if key in self._ahead:
+            return False
+        for old in [k for k in self._ahead if k[0] == lion and k[2] == goal]:
+            del self._ahead[old]
+        self._ahead[key] = self.planner.plan(start, goal)
+        return True
+
     def replan(self, t: float, lion: int, places: Array) -> PlanRecord | None:
         """Plan ``lion`` from where its head dancer's step ends to its goal (on the stage's
         shared field; round the other lions too when it is stuck). Returns the record to
@@ -292,7 +310,11 @@ class Navigator:
         extra = self._others(lion, places) if self._blocked[lion] >= self.STUCK else []
         self._blocked[lion] = 0
         self._best[lion] = np.inf
-        plan = self.planner.plan(start, route.goal, extra)
+        plan = None if extra else self._ahead.pop((lion, start, route.goal), None)
+        if plan is None:
+            plan = self.planner.plan(start, route.goal, extra)
+        else:
+            self.ahead_used += 1
         path = None if plan.path is None else np.asarray(plan.path, dtype=np.float64)
         changed = (route.reason != plan.reason) or (
             (path is None) != (route.path is None)
@@ -312,6 +334,9 @@ class Navigator:
         """A new goal (a goal key, later a click or a pad): replan at once; the step under way
         finishes, the next follows the new path."""
         route = self.routes[lion]
+        start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
+        for old in [k for k in self._ahead if k[0] == lion and k != (lion, start, goal)]:
+            del self._ahead[old]  # made ahead from elsewhere, or to another goal: stale
         route.goal = goal
         route.arrived = False
         route.path, route.reason, route.arc = None, None, None
