@@ -845,7 +845,7 @@ def frame_lines(rows: list[dict[str, Any]]) -> list[str]:
         f" goal keys), replans included: p50 {r['ms_median']:.2f} ms, p99 {r['ms_p99']:.2f} ms,"
         f" max {r['ms_max']:.1f} ms; target p99 <= {FRAME_P99_MS:g} ms, max <= {FRAME_MAX_MS:g}"
         f" ms: {verdict}",
-        f"  max ms by frame: {shown} (quiet: no action started; plans: a goal moved);"
+        f"  max ms by frame: {shown} (quiet: nothing started; plans: a plan line traced);"
         f" replans {100 * r['plan_share']:.0f}% of the time; NF1 fields filled before the show"
         f" {r['fields_setup']}, in the frames {r['fields_in_frames']}; goal plans made ahead in"
         f" quiet frames {r['plans_ahead_used']} of {r['goal_keys']}",
