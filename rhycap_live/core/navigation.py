@@ -6,6 +6,8 @@ Units: metres on the floor ``(x, z)``, radians; ``path (P, 2)`` waypoints from s
 
 from __future__ import annotations
 
+import bisect
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -13,7 +15,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from .rotations import wrap_angle, yaw_of
+from .rotations import wrap_angle
 from .script import ActionCode, ScriptAction
 
 Array = NDArray[np.float64]
@@ -103,6 +105,33 @@ def nearest(path: Array, point: Array, arc: Array | None = None) -> tuple[float,
     return float(s[k] + t[k] * np.sqrt(denom[k])), float(dist[k])
 
 
+def _nearest_xz(
+    path: list[list[float]], arc: list[float], px: float, pz: float
+) -> tuple[float, float]:
+    """:func:`nearest` in plain floats for a short path (a plan has a few waypoints: numpy's
+    call overhead would dominate; the same operations in the same order)."""
+    best, best_s = math.inf, 0.0
+    for k in range(len(path) - 1):
+        ax, az = path[k]
+        abx, abz = path[k + 1][0] - ax, path[k + 1][1] - az
+        denom = max(abx * abx + abz * abz, 1e-18)
+        t = min(max(((px - ax) * abx + (pz - az) * abz) / denom, 0.0), 1.0)
+        dist = math.hypot(ax + t * abx - px, az + t * abz - pz)
+        if dist < best:
+            best, best_s = dist, arc[k] + t * math.sqrt(denom)
+    return best_s, best
+
+
+def _point_at_xz(path: list[list[float]], arc: list[float], s: float) -> tuple[float, float]:
+    """:func:`point_at` in plain floats (see :func:`_nearest_xz`)."""
+    s = min(max(s, 0.0), arc[-1])
+    k = min(max(bisect.bisect_right(arc, s) - 1, 0), len(path) - 2)
+    span = arc[k + 1] - arc[k]
+    t = 0.0 if span <= 0 else (s - arc[k]) / span
+    (ax, az), (bx, bz) = path[k], path[k + 1]
+    return ax + t * (bx - ax), az + t * (bz - az)
+
+
 def project(path: Array, point: Array, arc: Array | None = None) -> float:
     """Arclength (metres from the path's start) of the point of ``path`` nearest ``point``."""
     return nearest(path, point, arc)[0]
@@ -153,19 +182,21 @@ def steer(
     """
     if goal is None:
         return Steer(facing, 1.0)
-    target = np.asarray(goal, dtype=np.float64)
+    px, pz = float(pelvis[0]), float(pelvis[1])
+    tx, tz = float(goal[0]), float(goal[1])
     if path is not None and len(path) >= 2:
-        arc = _arclength(path) if arc is None else arc
-        target = point_at(path, project(path, pelvis, arc) + LOOKAHEAD, arc)
-    to_goal = float(np.hypot(goal[0] - pelvis[0], goal[1] - pelvis[1]))
-    direction = target - pelvis
-    if np.hypot(direction[0], direction[1]) < 1e-6:
+        points = path.tolist()
+        arcs = (_arclength(path) if arc is None else arc).tolist()
+        tx, tz = _point_at_xz(points, arcs, _nearest_xz(points, arcs, px, pz)[0] + LOOKAHEAD)
+    to_goal = math.hypot(goal[0] - px, goal[1] - pz)
+    dx, dz = tx - px, tz - pz
+    if math.hypot(dx, dz) < 1e-6:
         return Steer(facing, 0.0)
-    wanted = float(wrap_angle(yaw_of(direction) - facing))
-    turn = float(np.clip(wanted, -MAX_TURN, MAX_TURN))
+    wanted = float(wrap_angle(math.atan2(dx, dz) - facing))
+    turn = min(max(wanted, -MAX_TURN), MAX_TURN)
     if path is None or abs(wanted) > TURN_ON_SPOT or to_goal < ARRIVAL:
         return Steer(facing + turn, 0.0)
-    stride = float(np.clip(to_goal / max(advance, 1e-6), 0.0, 1.0)) * float(np.cos(turn))
+    stride = min(max(to_goal / max(advance, 1e-6), 0.0), 1.0) * math.cos(turn)
     return Steer(facing + turn, stride)
 
 
@@ -503,4 +534,6 @@ class Navigator:
             return (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
         if head is None or len(route.path) < 2:
             return False
-        return nearest(route.path, head, route.arc)[1] > self.STRAY
+        arc = route.arc if route.arc is not None else _arclength(route.path)
+        near = _nearest_xz(route.path.tolist(), arc.tolist(), float(head[0]), float(head[1]))
+        return near[1] > self.STRAY
