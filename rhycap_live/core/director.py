@@ -366,26 +366,23 @@ class Director:
             fit = fit[: len(lions)] & fit[len(lions) :]
             changed = False
             origins = self.places.copy()  # lions not stepping now stand where they will be
-            step = np.concatenate([head_ctx.pelvis_target - head_pose[:, [0, 2]],
-                                   tail_xz - tail_pose[:, [0, 2]]])  # fmt: skip
-            alone = nav.apart(lions, origins, float(np.max(np.hypot(*step.T))))
+            froms = np.stack([head_pose[:, [0, 2]], tail_pose[:, [0, 2]]], axis=1)  # (M, 2, 2)
+            ends = np.stack([head_ctx.pelvis_target, tail_xz], axis=1)
+            clear = nav.clear_ahead(lions, froms, ends, self.places, origins)
             for i, lion in enumerate(lions):
                 # lions earlier in this batch have already taken their places
-                froms = np.stack([head_pose[i, [0, 2]], tail_pose[i, [0, 2]]])
-                ends = np.stack([head_ctx.pelvis_target[i], tail_xz[i]])
-                clear = (
-                    alone[i]
-                    or nav.clear_of_lions(int(lion), ends, self.places, froms, origins).all()
-                )
-                if not (fit[i] and clear):
+                end = ends[i]
+                if not (fit[i] and clear[i]):
                     changed = True
-                    ends = self._avoid(
+                    end = self._avoid(
                         i, int(lion), head_pose, tail_pose, stance_leg, forms, e, facing,
                         stride, origins,
                     )  # fmt: skip
                 rows = [2 * lion, 2 * lion + 1]
-                origins[rows] = froms
-                self.places[rows] = ends
+                origins[rows] = froms[i]
+                self.places[rows] = end
+                if not np.array_equal(end, ends[i]):  # not as planned: check the rest again
+                    clear = nav.clear_ahead(lions, froms, ends, self.places, origins, i + 1)
             if changed:  # the blocked lions step aside or on the spot instead
                 head_ctx = lead()
                 tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)

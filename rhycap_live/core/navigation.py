@@ -416,19 +416,46 @@ class Navigator:
         )
         return out
 
-    def apart(self, lions: NDArray[np.int_], places: Array, step: float) -> NDArray[np.bool_]:
-        """``(M,)``: each of ``lions`` stands so far from every other lion's dancers
-        (``places (N, 2)``) that no step of this instant can bring them within two radii:
-        farther than ``2 r + 3 step + 0.3`` (``step``: the longest move of a dancer's
-        planned step now; a step of the avoidance fan moves no farther, and a tail moved
-        onto the head's trail stays near it). :meth:`clear_of_lions` would say True for
-        these, so the director skips it."""
-        d = places[:, None, :] - places[None, :, :]
-        dist = np.hypot(d[..., 0], d[..., 1])  # (N, N)
-        owner = np.arange(places.shape[0]) // 2
-        dist[owner[:, None] == owner[None, :]] = np.inf
-        near = np.min(dist, axis=1).reshape(-1, 2).min(axis=1)  # (lions,) nearest other dancer
-        out: NDArray[np.bool_] = near[lions] > 2.0 * self.radius + 3.0 * step + 0.3
+    def clear_ahead(
+        self,
+        lions: NDArray[np.int_],
+        froms: Array,
+        ends: Array,
+        places: Array,
+        origins: Array,
+        first: int = 0,
+    ) -> NDArray[np.bool_]:
+        """:meth:`clear_of_lions` for a whole batch of lions stepping in order at one
+        instant, in one vectorised check: ``(M,)`` for rows ``first..`` of ``lions (M,)``
+        (rows before ``first``: True), each lion's dancers stepping from ``froms`` to
+        ``ends`` (``(M, 2, 2)``: row, head/tail, ``(x, z)``) as planned. Row ``k`` is checked
+        as the loop would check it: lions of rows ``first..k-1`` step as planned, every
+        other dancer steps from ``origins`` to ``places (N, 2)`` (the rows already taken
+        are there). Recheck from the next row when a row does not step as planned."""
+        m, n = lions.shape[0], places.shape[0]
+        out = np.ones(m, dtype=np.bool_)
+        if first >= m:
+            return out
+        row_of = np.full(n, -1, dtype=np.int64)  # batch row of each dancer (-1: not stepping)
+        row_of[2 * lions] = np.arange(m)
+        row_of[2 * lions + 1] = np.arange(m)
+        start, end = origins.copy(), places.copy()
+        start[2 * lions], start[2 * lions + 1] = froms[:, 0], froms[:, 1]
+        end[2 * lions], end[2 * lions + 1] = ends[:, 0], ends[:, 1]
+        rows = np.arange(first, m)
+        planned = (row_of[None, :] >= first) & (row_of[None, :] < rows[:, None])  # (K, N)
+        b0 = np.where(planned[..., None], start[None], origins[None])  # (K, N, 2)
+        b1 = np.where(planned[..., None], end[None], places[None])
+        a0, a1 = froms[rows], ends[rows]  # (K, 2, 2)
+        d0 = a0[:, :, None, :] - b0[:, None, :, :]  # (K, 2, N, 2)
+        dv = (a1 - a0)[:, :, None, :] - (b1 - b0)[:, None, :, :]
+        speed = np.sum(dv * dv, axis=3)
+        when = np.clip(-np.sum(d0 * dv, axis=3) / np.maximum(speed, 1e-18), 0.0, 1.0)
+        gap = d0 + when[..., None] * dv
+        dist = np.hypot(gap[..., 0], gap[..., 1])  # (K, 2, N)
+        own = (np.arange(n)[None, :] // 2) == lions[rows][:, None]  # (K, N)
+        dist[np.broadcast_to(own[:, None, :], dist.shape)] = np.inf
+        out[first:] = dist.reshape(rows.size, -1).min(axis=1) >= 2.0 * self.radius
         return out
 
     def safe(self, lion: int, head: Array, tail: Array, places: Array) -> bool:
