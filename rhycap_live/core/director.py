@@ -374,10 +374,8 @@ class Director:
                 end = ends[i]
                 if not (fit[i] and clear[i]):
                     changed = True
-                    end = self._avoid(
-                        i, int(lion), head_pose, tail_pose, stance_leg, forms, e, facing,
-                        stride, origins,
-                    )  # fmt: skip
+                    pose = (head_pose, tail_pose, stance_leg, forms, e)
+                    end = self._avoid(i, int(lion), pose, facing, stride, origins)
                 rows = [2 * lion, 2 * lion + 1]
                 origins[rows] = froms[i]
                 self.places[rows] = end
@@ -404,11 +402,7 @@ class Director:
         self,
         i: int,
         lion: int,
-        head_pose: Array,
-        tail_pose: Array,
-        stance_leg: NDArray[np.int_],
-        forms: NDArray[np.int_],
-        e: Array,
+        pose: tuple[Array, Array, NDArray[np.int_], NDArray[np.int_], Array],
         facing: Array,
         stride: Array,
         origins: Array,
@@ -416,11 +410,14 @@ class Director:
         """Local avoidance for row ``i`` (``lion``) of a stance batch whose planned step is
         blocked: try the navigator's fan of turned steps (one batched lead), take the one it
         chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot (stride 0).
+        ``pose``: the batch's head and tail key poses, stance legs, forms and exaggerations
+        (as :meth:`_step_contexts` has them).
         ``origins (N, 2)``: where the dancers' steps of this instant start (see
         ``Navigator.clear_of_lions``). Returns where the head's and the tail's pelvises
         settle, ``(2, 2)``."""
         nav = self.navigator
         assert nav is not None
+        head_pose, tail_pose, stance_leg, forms, e = pose
         here = head_pose[i, [0, 2]], tail_pose[i, [0, 2]]
         if stride[i] <= 0.0:  # turning or arrived: it stays where it is
             return np.stack(here)
@@ -433,9 +430,17 @@ class Director:
         )
         rows = np.full(k, i)
         heads = np.full(k, 2 * lion)
-        ctx = behaviours.lead(self.body, head_pose[rows], stance_leg[rows], forms[rows], e[rows],
-                              cand_facing, self._height_offset[heads], self._pelvis_pitch[heads],
-                              cand_stride)  # fmt: skip
+        ctx = behaviours.lead(
+            self.body,
+            head_pose[rows],
+            stance_leg[rows],
+            forms[rows],
+            e[rows],
+            cand_facing,
+            self._height_offset[heads],
+            self._pelvis_pitch[heads],
+            cand_stride,
+        )
         lions = np.full(k, lion)
         tails = self._tail_places(lions, tail_pose[rows], ctx.pelvis_target)
         fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
