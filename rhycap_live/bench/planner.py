@@ -795,16 +795,19 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
         "  fps = frames / time in advance; plans = Planner.plan calls in the timed frames"
         " (their total ms and share of the time);",
         "  setup = build_director and scheduling (grid build, the goals' NF1 fields, each lion's"
-        " first plan), once, not in the frames",
+        " first plan), once, not in the frames;",
+        f"  frame = p99 <= {FRAME_P99_MS:g} ms and max <= {FRAME_MAX_MS:g} ms (the budget is set"
+        f" for {FRAME_LIONS} lions)",
         f"  {'lions':>5}  {'ms/frame median':>15}  {'p99':>6}  {'max':>7}  {'fps':>5}"
-        f"  {'plans':>5}  {'plan ms':>7}  {'share':>5}  {'setup ms':>8}  {'moved m':>7}",
+        f"  {'plans':>5}  {'plan ms':>7}  {'share':>5}  {'setup ms':>8}  {'moved m':>7}"
+        f"  {'frame':>5}",
     ]
     for r in rows:
         lines.append(
             f"  {r['lions']:>5}  {r['ms_median']:>15.2f}  {r['ms_p99']:>6.2f}"
             f"  {r['ms_max']:>7.1f}  {r['fps']:>5.0f}  {r['plans']:>5}  {r['plan_ms_total']:>7.0f}"
             f"  {100 * r['plan_share']:>4.0f}%  {r['setup_ms']:>8.1f}"
-            f"  {r['travelled_m_mean']:>7.2f}"
+            f"  {r['travelled_m_mean']:>7.2f}  {_pf(r['frame_pass']):>5}"
         )
     failed = sum(r["plans_failed"] for r in rows)
     if failed:
