@@ -481,10 +481,11 @@ class Navigator:
         value towards the goal at the head (ties: the first). -1 when none is clear (the
         lion steps on the spot)."""
         k = heads.shape[0]
-        from_head = np.broadcast_to(here[0], (k, 2))
-        from_tail = np.broadcast_to(here[1], (k, 2))
-        ok = fit & self.clear_of_lions(lion, heads, places, from_head, origins)
-        ok &= self.clear_of_lions(lion, tails, places, from_tail, origins)
+        starts = np.concatenate(
+            [np.broadcast_to(here[0], (k, 2)), np.broadcast_to(here[1], (k, 2))]
+        )
+        clear = self.clear_of_lions(lion, np.concatenate([heads, tails]), places, starts, origins)
+        ok = fit & clear[:k] & clear[k:]
         if not ok.any():
             return -1
         goal = self.routes[lion].goal
