@@ -240,15 +240,18 @@ class Navigator:
     ``core.planner.Planner``): a lion is planned when its goal changes, when it has strayed
     more than ``STRAY`` from its path, and while it has no path. Other lions are moving
     obstacles handled along the path by local avoidance, not by replanning: a step that
-    would bring a dancer within two dancer radii of another lion's dancer (where their
-    current steps end) is replaced by the best of a fan of other steps (:meth:`choose`:
-    turned up to ``MAX_TURN`` either way, full or half stride, lowest NF1 value at the head's
-    landing), and when none fits the lion steps on the spot. A lion obstructed ``STUCK``
+    would bring a dancer within two dancer radii of another lion's dancer at any time of the
+    step (both moving straight from where their steps start to where they end: see
+    :meth:`clear_of_lions`), or that does not fit the stage, is replaced by the best of a
+    fan of other steps (:meth:`choose`: turned up to 40 degrees either way, full or half
+    stride, lowest NF1 value at the head's landing), and when none fits the lion steps on
+    the spot. A lion obstructed ``STUCK``
     times without coming nearer its goal (a greedy fan is caught in front of a standing
     lion: the potential field's local minimum) is replanned once with the other lions'
     dancers as obstacles (the paper's planner on the grown grid plus discs: a detour, or a
     reason why there is none). Lions are handled in index order, so when two want the same
-    place the lower index goes first.
+    place the lower index goes first. A goal command takes the plan made ahead for it
+    (:meth:`plan_ahead`, in quiet frames) when its start and goal are the same.
 
     Args:
         planner: the stage's planner (its grid is built once and reused by every plan).
@@ -458,12 +461,6 @@ class Navigator:
         out[first:] = dist.reshape(rows.size, -1).min(axis=1) >= 2.0 * self.radius
         return out
 
-    def safe(self, lion: int, head: Array, tail: Array, places: Array) -> bool:
-        """Whether ``lion``'s dancers may step to ``head`` and ``tail`` ``(2,)``: both fit on
-        the stage and stay two radii from every other lion's dancers ``places (N, 2)``."""
-        points = np.stack([head, tail])
-        return bool(np.all(self.fits(points)) and np.all(self.clear_of_lions(lion, points, places)))
-
     def choose(
         self,
         lion: int,
@@ -529,12 +526,6 @@ class Navigator:
             else:
                 out[i] = np.nan
         return out
-
-    def tail_place(self, lion: int, tail: Array, head: Array, distance: float) -> Array | None:
-        """Where the tail may stand: the paper's point ``tail`` if it fits, else the point of
-        the head's trail ``distance`` from ``head``, else None (the tail stays put)."""
-        out = self.tail_places([lion], tail[None, :], head[None, :], distance)[0]
-        return None if np.isnan(out[0]) else out
 
     def stepped(self, lion: int, head: Array) -> bool:
         """Record the end of a step at ``head (2,)``; True when this step reaches the goal."""
