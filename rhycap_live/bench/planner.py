@@ -20,9 +20,12 @@ Three measurements, all timed with :func:`time.perf_counter`:
 - **director**: frames per second of ``Director.advance`` for troupes of 1, 8 and 32 lions
   walking ``plays/procession.toml`` (repeated) at 60 fps of simulated time across a 20 m x
   24 m stage (400 x 480 cells: room for 32 lions in rows that do not wall each other in)
-  with 20 random discs, each lion to its place in the same formation at the far end;
-  replans happen along the way (lions are moving obstacles to each other, replanned every
-  few steps) and are counted and timed.
+  with 20 random discs, each lion to its place in the same formation at the far end, the
+  formation's goals moving at two goal keys (every lion replans in that frame); other
+  lions are avoided along the path (no replans for them unless a lion is stuck); plans
+  are counted and timed. The largest troupe gives the **frame work** verdict of issue 10:
+  32 lions, p99 <= 4 ms and max <= 12 ms per frame (:func:`troupe_frame_work` returns that
+  row for the summary table of all targets).
 
 Targets: a replan within 5 ms at 240 x 240 and within 20 ms at 512 x 512 (the median), at
 least 50 times as fast as pathfinding's A*, and no slower than 1.5 times scipy's BFS with
@@ -46,13 +49,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..app import build_director
+from ..app import build_director, goal_commands
 from ..core.body import adult
-from ..core.commands import PlaySettings, script_commands
+from ..core.commands import PlaySettings, beats_to_seconds, script_commands
 from ..core.director import TAIL_DISTANCE
 from ..core.navigation import PlanLike
 from ..core.planner import NF1_UNREACHED, Planner
-from ..core.stage import Circle, LionSpec, Stage
+from ..core.stage import Circle, GoalKey, LionSpec, Stage
 from ..formats.play import load_play
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .report import banner, machine, parse, write_json
@@ -86,6 +89,15 @@ SLOT_DZ = 2.6
 DIRECTOR_SECONDS = 10.0
 #: The play the troupes walk.
 PROCESSION = "procession.toml"
+#: Beats of the run at which every lion's goal moves (the whole formation sidesteps by
+#: ``GOAL_SHIFT``, then back): all lions replan in the same frame.
+GOAL_KEYS = (6.0, 12.0)
+#: How far the formation's goals move at a goal key, metres (half a slot).
+GOAL_SHIFT = 1.1
+#: The frame-work target of the troupe (issue 10): 32 lions, p99 and max, milliseconds.
+FRAME_LIONS = 32
+FRAME_P99_MS = 4.0
+FRAME_MAX_MS = 12.0
 
 #: Replan targets: milliseconds (the median) by grid side in cells.
 TARGET_MS = {240: 5.0, 512: 20.0}
@@ -487,6 +499,7 @@ class CountingPlanner:
         self.inner = planner
         self.plans = 0
         self.failed = 0
+        self.prefetches = 0
         self.seconds = 0.0
 
     def plan(
@@ -505,6 +518,16 @@ class CountingPlanner:
     def free(self, points: Array) -> BoolArray:
         return self.inner.free(points)
 
+    def prefetch(self, goal: tuple[float, float]) -> bool:
+        t0 = time.perf_counter()
+        out = self.inner.prefetch(goal)
+        self.seconds += time.perf_counter() - t0
+        self.prefetches += 1
+        return out
+
+    def potential(self, goal: tuple[float, float], points: Array) -> Array:
+        return self.inner.potential(goal, points)
+
 
 def troupe_stage(
     lions: int,
@@ -514,6 +537,7 @@ def troupe_stage(
     seed: int = SEED,
     cell: float = CELL,
     capacity: int = max(TROUPES),
+    goal_keys: Sequence[float] = GOAL_KEYS,
 ) -> Stage:
     """A ``width`` x ``depth`` stage with ``discs`` random discs and ``lions`` lions in rows at
     the south end, facing north (+z), each making for its own place in the same formation
@@ -522,10 +546,12 @@ def troupe_stage(
     Slots are ``SLOT_DX`` apart along a row, every other row shifted by half of that, rows
     ``SLOT_DZ`` apart, laid out for ``capacity`` lions; a troupe takes the front row from the
     middle out, then the next row. (Neighbours much closer than ``SLOT_DX`` wall each other
-    in: a plan grows another lion's dancer by both dancer radii and the cell margin.) The
-    discs keep clear of every slot (head, tail and goal), so troupes of up to ``capacity``
-    lions dance among the same discs. Seeds are tried from ``seed`` upwards until every slot
-    is free and every slot's plan finds a path."""
+    in: a plan grows another lion's dancer by both dancer radii and the cell margin.) At
+    each of the ``goal_keys`` (beats) the formation's goals move ``GOAL_SHIFT`` east, then
+    back west, and so on (moving goals: every lion replans in the same frame). The discs
+    keep clear of every slot (head, tail, goal and moved goal), so troupes of up to
+    ``capacity`` lions dance among the same discs. Seeds are tried from ``seed`` upwards
+    until every slot is free and every slot's plan finds a path."""
     if not 1 <= lions <= capacity:
         raise ValueError(f"lions must be 1..{capacity}, got {lions}")
     radius = adult().radius
@@ -547,8 +573,12 @@ def troupe_stage(
     points = []
     for row, _, x in slots:
         z = z_front - row * dz
-        specs.append(LionSpec((x, z, 0.0), goal=(x, z + shift)))
-        points += [(x, z), (x, z - TAIL_DISTANCE), (x, z + shift)]
+        keys = tuple(
+            GoalKey(b, (x + (GOAL_SHIFT if k % 2 == 0 else 0.0), z + shift))
+            for k, b in enumerate(goal_keys)
+        )
+        specs.append(LionSpec((x, z, 0.0), goal=(x, z + shift), goal_keys=keys))
+        points += [(x, z), (x, z - TAIL_DISTANCE), (x, z + shift), (x + GOAL_SHIFT, z + shift)]
     keep = np.asarray(points, dtype=np.float64)
     bounds = (xmin, zmin, xmax, zmax)
     for attempt in range(MAX_ATTEMPTS):
@@ -581,7 +611,9 @@ def bench_director(
     one = script_commands([play], [0], PlaySettings())[1]
     plays = [play] * max(1, math.ceil(seconds / one))
     lions = len(stage.lions)
-    commands, _ = script_commands(plays, range(lions), PlaySettings())
+    settings = PlaySettings()
+    commands, _ = script_commands(plays, range(lions), settings)
+    goals = goal_commands(stage, lambda b: beats_to_seconds(plays, settings, b))
     frames = max(1, round(seconds * fps))
 
     warm = build_director(stage)
@@ -592,15 +624,17 @@ def bench_director(
     clock = time.perf_counter
     t0 = clock()
     director = build_director(stage)
+    director.schedule([*commands, *goals])  # fills the goal keys' fields, before the show
     setup = clock() - t0
     nav = director.navigator
     assert nav is not None
     inner = nav.planner
     assert isinstance(inner, Planner)
+    fills = inner.fills
     counter = CountingPlanner(inner)
     nav.planner = counter
-    director.schedule(commands)
     times = np.empty(frames)
+    kind = np.zeros(frames, dtype=np.int64)  # 0 nothing started, 1 actions, 2 (re)plans
     traced = 0
     for k in range(frames):
         t = k / fps
@@ -608,6 +642,7 @@ def bench_director(
         frame = director.advance(t)
         times[k] = clock() - t0
         traced += len(frame.plans)
+        kind[k] = 2 if frame.plans else (1 if frame.actions else 0)
     heads = director.places[0::2]
     travelled = np.hypot(*(heads - np.array([s.start[:2] for s in stage.lions])).T)
     ms = times * 1e3
@@ -623,13 +658,23 @@ def bench_director(
         "setup_ms": setup * 1e3,
         "ms_median": float(np.median(ms)),
         "ms_p95": float(np.percentile(ms, 95)),
+        "ms_p99": float(np.percentile(ms, 99)),
         "ms_max": float(ms.max()),
+        "frame_pass": bool(np.percentile(ms, 99) <= FRAME_P99_MS and ms.max() <= FRAME_MAX_MS),
+        "goal_keys": len(goals),
+        "ms_max_by_kind": {
+            name: float(ms[kind == code].max()) if np.any(kind == code) else None
+            for code, name in enumerate(("quiet", "actions", "plans"))
+        },
         "ms_mean": float(ms.mean()),
         "fps": frames / total,
         "plans": counter.plans,
         "plans_failed": counter.failed,
         "plans_traced": traced,
         "plan_ms_total": counter.seconds * 1e3,
+        "fields_setup": fills,
+        "fields_in_frames": inner.fills - fills,
+        "plans_ahead_used": nav.ahead_used,
         "plan_share": counter.seconds / total,
         "arrived": sum(r.arrived for r in nav.routes),
         "travelled_m_mean": float(travelled.mean()),
@@ -744,20 +789,25 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
         f"director on a stage: {first['seconds']:.1f} s of {PROCESSION} at"
         f" {first['fps_sim']:g} fps ({first['frames']} frames) per troupe, grid"
         f" {first['grid'][0]}x{first['grid'][1]} with {first['obstacles']} discs;",
-        "  lions in rows at the south end, each to its place at the north end;"
-        " timing Director.advance (replans included)",
+        "  lions in rows at the south end, each to its place at the north end (moved at the"
+        f" goal keys, beats {', '.join(f'{b:g}' for b in GOAL_KEYS)}); timing Director.advance"
+        " (replans included)",
         "  fps = frames / time in advance; plans = Planner.plan calls in the timed frames"
         " (their total ms and share of the time);",
-        "  setup = build_director (grid build + each lion's first plan), once, not in the frames",
-        f"  {'lions':>5}  {'ms/frame median':>15}  {'p95':>6}  {'max':>7}  {'fps':>5}"
-        f"  {'plans':>5}  {'plan ms':>7}  {'share':>5}  {'setup ms':>8}  {'moved m':>7}",
+        "  setup = build_director and scheduling (grid build, the goals' NF1 fields, each lion's"
+        " first plan), once, not in the frames;",
+        f"  frame = p99 <= {FRAME_P99_MS:g} ms and max <= {FRAME_MAX_MS:g} ms (the budget is set"
+        f" for {FRAME_LIONS} lions)",
+        f"  {'lions':>5}  {'ms/frame median':>15}  {'p99':>6}  {'max':>7}  {'fps':>5}"
+        f"  {'plans':>5}  {'plan ms':>7}  {'share':>5}  {'setup ms':>8}  {'moved m':>7}"
+        f"  {'frame':>5}",
     ]
     for r in rows:
         lines.append(
-            f"  {r['lions']:>5}  {r['ms_median']:>15.2f}  {r['ms_p95']:>6.2f}"
+            f"  {r['lions']:>5}  {r['ms_median']:>15.2f}  {r['ms_p99']:>6.2f}"
             f"  {r['ms_max']:>7.1f}  {r['fps']:>5.0f}  {r['plans']:>5}  {r['plan_ms_total']:>7.0f}"
             f"  {100 * r['plan_share']:>4.0f}%  {r['setup_ms']:>8.1f}"
-            f"  {r['travelled_m_mean']:>7.2f}"
+            f"  {r['travelled_m_mean']:>7.2f}  {_pf(r['frame_pass']):>5}"
         )
     failed = sum(r["plans_failed"] for r in rows)
     if failed:
@@ -765,9 +815,50 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
     return lines
 
 
+def troupe_frame_work(
+    lions: int = FRAME_LIONS, seconds: float = DIRECTOR_SECONDS
+) -> dict[str, Any]:
+    """The frame-work row of issue 10's budget table: ``lions`` lions on the troupe stage
+    with moving goals, ``seconds`` of the procession at 60 fps, ``Director.advance`` timed
+    (replans included). Returns ``lions``, ``p50_ms``, ``p99_ms``, ``max_ms``,
+    ``plan_share`` (of the frame time), ``p99_target_ms``, ``max_target_ms`` and ``pass``."""
+    r = bench_director(troupe_stage(lions), seconds)
+    return {
+        "lions": lions,
+        "p50_ms": r["ms_median"],
+        "p99_ms": r["ms_p99"],
+        "max_ms": r["ms_max"],
+        "plan_share": r["plan_share"],
+        "p99_target_ms": FRAME_P99_MS,
+        "max_target_ms": FRAME_MAX_MS,
+        "pass": r["frame_pass"],
+    }
+
+
+def frame_lines(rows: list[dict[str, Any]]) -> list[str]:
+    """The frame-work verdict (issue 10's budget) for the largest troupe measured."""
+    r = max(rows, key=lambda row: row["lions"])
+    by = r["ms_max_by_kind"]
+    shown = ", ".join(f"{k} {'-' if v is None else f'{v:.1f}'}" for k, v in by.items())
+    verdict = "PASS" if r["frame_pass"] else "FAIL"
+    if r["lions"] != FRAME_LIONS:
+        verdict += f" (target is for {FRAME_LIONS} lions)"
+    return [
+        f"frame work, {r['lions']} lions on the troupe stage with moving goals ({r['goal_keys']}"
+        f" goal keys), replans included: p50 {r['ms_median']:.2f} ms, p99 {r['ms_p99']:.2f} ms,"
+        f" max {r['ms_max']:.1f} ms; target p99 <= {FRAME_P99_MS:g} ms, max <= {FRAME_MAX_MS:g}"
+        f" ms: {verdict}",
+        f"  max ms by frame: {shown} (quiet: nothing started; plans: a plan line traced);"
+        f" replans {100 * r['plan_share']:.0f}% of the time; NF1 fields filled before the show"
+        f" {r['fields_setup']}, in the frames {r['fields_in_frames']}; goal plans made ahead in"
+        f" quiet frames {r['plans_ahead_used']} of {r['goal_keys']}",
+    ]
+
+
 def report_lines(res: dict[str, Any]) -> list[str]:
     """Both tables of :func:`bench_planner`."""
-    return [*grid_lines(res["grids"]), "", *director_lines(res["director"])]
+    director = res["director"]
+    return [*grid_lines(res["grids"]), "", *director_lines(director), *frame_lines(director)]
 
 
 def _parser() -> argparse.ArgumentParser:

@@ -49,6 +49,9 @@ _PRECEDENCE = {"midi": 0, "key": 0, "finale": 1, "play": 2, "phrase": 2}
 GOAL_STEP = 2.5
 #: Commands due within this much of ``t`` count as due (guards float rounding of k / fps).
 _DUE_EPS = 1e-9
+#: Plans made ahead per quiet frame for goal commands whose start is already known (see
+#: ``Director._plan_ahead``).
+PLANS_AHEAD = 1
 
 
 @dataclass(frozen=True)
@@ -162,6 +165,7 @@ class Director:
         self.places = lower[:, [0, 2]].copy()
         self._homes = [(s.x, s.z) for s in starts]
         self._plans: list[PlanRecord] = []
+        self._goals_ahead: list[tuple[float, int, int, tuple[float, float]]] = []
         self._busy: dict[tuple[int, str], float] = {}
         #: The hits' accents running on each lion (layered on the pose in ``advance``).
         self.accents = AccentState(self.lions)
@@ -178,6 +182,9 @@ class Director:
         for cmd in commands:
             if not 0 <= cmd.lion < self.lions:
                 raise ValueError(f"command for lion {cmd.lion}, troupe has {self.lions}")
+            if isinstance(cmd, GoalCommand) and cmd.goal is not None and self.navigator:
+                self.navigator.prefetch(cmd.goal)  # its field, before the show (goal keys)
+                heapq.heappush(self._goals_ahead, (cmd.t, self._seq, cmd.lion, cmd.goal))
             heapq.heappush(self._queue, (cmd.t, self._seq, cmd))
             self._seq += 1
 
@@ -211,6 +218,8 @@ class Director:
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
         poses = self._accented_poses(t, lower, upper)
+        if not records:
+            self._plan_ahead(t)
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(lower[:, kp.FACING]), tuple(records), plans)
 
@@ -228,6 +237,27 @@ class Director:
         face = np.zeros((len(self.dancers), accent.face.shape[1]))
         face[heads] = accent.face
         return replace(poses, face=face)
+
+    def _plan_ahead(self, t: float) -> None:
+        """In a frame that started nothing, plan up to ``PLANS_AHEAD`` of the queued goal
+        commands (absolute goals) whose lion cannot start a step before them (the goal is
+        due by the end of its current step), so its start is known: where that step ends.
+        ``Navigator.set_goal`` then takes the plan made ahead if its start and goal are the
+        same, bit for bit, and plans afresh otherwise. A plan is a pure function of its
+        start and goal, so this moves work out of the goal's frame and never changes a
+        result (whatever the frame rate)."""
+        nav = self.navigator
+        ahead = self._goals_ahead
+        while ahead and ahead[0][0] <= t + _DUE_EPS:
+            heapq.heappop(ahead)
+        if nav is None or not ahead:
+            return
+        budget = PLANS_AHEAD
+        for t_goal, _, lion, goal in sorted(ahead):
+            if budget <= 0:
+                break
+            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS:
+                budget -= nav.plan_ahead(lion, self.places, goal)
 
     def busy_until(self, lion: int, kind: str) -> float:
         """When ``lion``'s current action of ``kind`` ends (seconds; -inf if none yet)."""
@@ -300,7 +330,7 @@ class Director:
         nav = self.navigator
         if nav is not None:
             for i, lion in enumerate(lions):
-                if nav.wants_replan(int(lion)):
+                if nav.wants_replan(int(lion), head_pose[i, [0, 2]]):
                     record = nav.replan(t, int(lion), self.places)
                     if record is not None:
                         self._plans.append(record)
@@ -354,18 +384,26 @@ class Director:
         nav = self.navigator
         tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)
         if nav is not None:
-            blocked = False
+            fit = nav.fits(np.concatenate([head_ctx.pelvis_target, tail_xz]))
+            fit = fit[: len(lions)] & fit[len(lions) :]
+            changed = False
+            origins = self.places.copy()  # lions not stepping now stand where they will be
+            froms = np.stack([head_pose[:, [0, 2]], tail_pose[:, [0, 2]]], axis=1)  # (M, 2, 2)
+            ends = np.stack([head_ctx.pelvis_target, tail_xz], axis=1)
+            clear = nav.clear_ahead(lions, froms, ends, self.places, origins)
             for i, lion in enumerate(lions):
                 # lions earlier in this batch have already taken their places
-                if nav.safe(int(lion), head_ctx.pelvis_target[i], tail_xz[i], self.places):
-                    self.places[2 * lion] = head_ctx.pelvis_target[i]
-                    self.places[2 * lion + 1] = tail_xz[i]
-                else:
-                    stride[i] = 0.0
-                    blocked = True
-                    self.places[2 * lion] = head_pose[i, [0, 2]]
-                    self.places[2 * lion + 1] = tail_pose[i, [0, 2]]
-            if blocked:  # the blocked lions step on the spot instead
+                end = ends[i]
+                if not (fit[i] and clear[i]):
+                    changed = True
+                    pose = (head_pose, tail_pose, stance_leg, forms, e)
+                    end = self._avoid(i, int(lion), pose, facing, stride, origins)
+                rows = [2 * lion, 2 * lion + 1]
+                origins[rows] = froms[i]
+                self.places[rows] = end
+                if not np.array_equal(end, ends[i]):  # not as planned: check the rest again
+                    clear = nav.clear_ahead(lions, froms, ends, self.places, origins, i + 1)
+            if changed:  # the blocked lions step aside or on the spot instead
                 head_ctx = lead()
                 tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)
         tail_ctx = behaviours.follow(
@@ -382,6 +420,63 @@ class Director:
         )
         return head_ctx, tail_ctx
 
+    def _avoid(
+        self,
+        i: int,
+        lion: int,
+        pose: tuple[Array, Array, NDArray[np.int_], NDArray[np.int_], Array],
+        facing: Array,
+        stride: Array,
+        origins: Array,
+    ) -> Array:
+        """Local avoidance for row ``i`` (``lion``) of a stance batch whose planned step is
+        blocked: try the navigator's fan of turned steps (one batched lead), take the one it
+        chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot (stride 0).
+        ``pose``: the batch's head and tail key poses, stance legs, forms and exaggerations
+        (as :meth:`_step_contexts` has them).
+        ``origins (N, 2)``: where the dancers' steps of this instant start (see
+        ``Navigator.clear_of_lions``). Returns where the head's and the tail's pelvises
+        settle, ``(2, 2)``."""
+        nav = self.navigator
+        assert nav is not None
+        head_pose, tail_pose, stance_leg, forms, e = pose
+        here = head_pose[i, [0, 2]], tail_pose[i, [0, 2]]
+        if stride[i] <= 0.0:  # turning or arrived: it stays where it is
+            return np.stack(here)
+        yaw = float(head_pose[i, kp.FACING])
+        turns = np.array(nav.FAN)
+        k = 2 * turns.size
+        cand_facing = np.concatenate([yaw + turns, yaw + turns])
+        cand_stride = np.concatenate(
+            [np.full(turns.size, stride[i]), np.full(turns.size, 0.5 * stride[i])]
+        )
+        rows = np.full(k, i)
+        heads = np.full(k, 2 * lion)
+        ctx = behaviours.lead(
+            self.body,
+            head_pose[rows],
+            stance_leg[rows],
+            forms[rows],
+            e[rows],
+            cand_facing,
+            self._height_offset[heads],
+            self._pelvis_pitch[heads],
+            cand_stride,
+        )
+        lions = np.full(k, lion)
+        tails = self._tail_places(lions, tail_pose[rows], ctx.pelvis_target)
+        fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
+        pick = nav.choose(
+            lion, ctx.pelvis_target, tails, fit[:k] & fit[k:], here, self.places, origins
+        )
+        if pick < 0:
+            stride[i] = 0.0
+            nav.obstructed(lion, here[0])
+            return np.stack(here)
+        facing[i], stride[i] = cand_facing[pick], cand_stride[pick]
+        nav.obstructed(lion, ctx.pelvis_target[pick])
+        return np.stack([ctx.pelvis_target[pick], tails[pick]])
+
     def _tail_places(self, lions: NDArray[np.int_], tail_pose: Array, heads: Array) -> Array:
         """Where the tails settle ``(M, 2)``: the paper's following point behind the heads'
         new pelvises ``heads (M, 2)``; on a stage, moved onto the head's trail where that
@@ -389,10 +484,12 @@ class Director:
         tail_xz = behaviours.follow_pelvis(tail_pose, heads, self.tail_distance)
         if self.navigator is None:
             return tail_xz
-        for i, lion in enumerate(lions):
-            place = self.navigator.tail_place(int(lion), tail_xz[i], heads[i], self.tail_distance)
-            tail_xz[i] = tail_pose[i, [0, 2]] if place is None else place
-        return tail_xz
+        places = self.navigator.tail_places(
+            [int(lion) for lion in lions], tail_xz, heads, self.tail_distance
+        )
+        stay = np.isnan(places[:, 0])
+        places[stay] = tail_pose[stay][:, [0, 2]]
+        return places
 
     def _schedule_finale(self, cmd: ActionCommand, start: float) -> None:
         """Queue the finale gestures of ``cmd.lion`` from ``start`` seconds, in its tempo."""
