@@ -29,7 +29,7 @@ from .body import Body, adult
 from .commands import ActionCommand, Command, GoalCommand
 from .navigation import DEFAULT_FINALE, Navigator, PlanRecord
 from .pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseBatch, PoseSolver
-from .posers import GESTURE_POSERS, STANCE_POSERS, GestureContext, StepContext
+from .posers import GESTURE_POSERS, STANCE_POSERS, GestureContext, StepContext, join_contexts
 from .rhythm import action_seconds, anticipation_seconds, effective_exaggeration, key_times
 from .rotations import facing_of
 from .script import ScriptAction
@@ -268,7 +268,7 @@ class Director:
     ) -> list[ActionRecord]:
         lions = np.array([c.lion for c in cmds])
         heads, tails = 2 * lions, 2 * lions + 1
-        e = np.array([float(effective_exaggeration(c.code.default_ex, c.ex)) for c in cmds])
+        e = _exaggerations(cmds)
         stance_leg = np.array([kp.RIGHT if c.code.side == 1 else kp.LEFT for c in cmds])
         forms = np.full(len(cmds), to_form)
         head_pose = self._lower.sample(t, heads)
@@ -289,11 +289,13 @@ class Director:
             head_pose, tail_pose, stance_leg, forms, e, facing, stride, lions
         )
         path = STANCE_GRAPH.compose(from_form, to_form)
-        records: list[ActionRecord] = []
-        for rows, pose, ctx in ((heads, head_pose, head_ctx), (tails, tail_pose, tail_ctx)):
-            keys = _stance_keys(pose, ctx, path)
-            records.extend(self._set_keys(self._lower, rows, keys, t, cmds, path, "stance", e))
-            self.places[rows] = ctx.pelvis_target
+        # heads and tails keyed in one batch (the posers work row by row)
+        rows = np.concatenate([heads, tails])
+        ctx = join_contexts(head_ctx, tail_ctx)
+        keys = _stance_keys(np.concatenate([head_pose, tail_pose]), ctx, path)
+        both = np.concatenate([e, e])
+        records = self._set_keys(self._lower, rows, keys, t, cmds + cmds, path, "stance", both)
+        self.places[rows] = ctx.pelvis_target
         for i, c in enumerate(cmds):
             self.stance_form[c.lion] = to_form
             if nav is not None and nav.stepped(c.lion, head_ctx.pelvis_target[i]):
@@ -401,7 +403,7 @@ class Director:
     ) -> list[ActionRecord]:
         lions = np.array([c.lion for c in cmds])
         heads = 2 * lions
-        e = np.array([float(effective_exaggeration(c.code.default_ex, c.ex)) for c in cmds])
+        e = _exaggerations(cmds)
         ctx = GestureContext(facing=np.array([c.code.side for c in cmds]), e=e)
         path = GESTURE_GRAPH.compose(from_form, to_form)
         pose = self._upper.sample(t, heads)
@@ -427,18 +429,23 @@ class Director:
         """Key the timelines of ``rows`` with ``keys (M, K + 1, D)`` and record the actions."""
         phases = [node.phase for node in path]
         posers = tuple(node.poser for node in path)
+        lengths = np.array([cmd.seconds for cmd in cmds])
+        timings = np.array([cmd.timing for cmd in cmds])
+        # one batch for the whole troupe: a Python loop per lion here was most of the cost of
+        # a frame in which many lions start an action at once
+        timeline.set_rows(rows, key_times(phases, t, lengths, timings), keys)
+        splits = t + anticipation_seconds(lengths, timings)
         records = []
-        for i, (row, cmd) in enumerate(zip(rows, cmds, strict=True)):
-            length = cmd.seconds
-            timeline.set_row(int(row), key_times(phases, t, length, cmd.timing), keys[i])
+        for i, (row, cmd) in enumerate(zip(rows.tolist(), cmds, strict=True)):
+            length = float(lengths[i])
             self._busy[(cmd.lion, kind)] = t + length
             records.append(
                 ActionRecord(
-                    dancer=int(row),
+                    dancer=row,
                     kind=kind,
                     code=cmd.code.text,
                     t_start=t,
-                    t_split=t + anticipation_seconds(length, cmd.timing),
+                    t_split=float(splits[i]),
                     t_end=t + length,
                     ex=float(e[i]),
                     timing=cmd.timing,
@@ -448,6 +455,12 @@ class Director:
                 )
             )
         return records
+
+
+def _exaggerations(cmds: list[ActionCommand]) -> Array:
+    """Effective exaggerations ``(M,)`` of ``cmds`` (one numpy call for the batch)."""
+    digits = np.array([c.code.default_ex for c in cmds], dtype=np.float64)
+    return effective_exaggeration(digits, np.array([c.ex for c in cmds], dtype=np.float64))
 
 
 def _stance_keys(pose: Array, ctx: StepContext, path: tuple[Node, ...]) -> Array:

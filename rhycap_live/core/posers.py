@@ -85,6 +85,32 @@ class StepContext:
         return 1 - self.free
 
 
+def join_contexts(first: StepContext, second: StepContext) -> StepContext:
+    """One context ``(M1 + M2, ...)`` of two batches of the same body (the heads' and the
+    tails'), so that their key poses are made in one batch; the body's constants (hips,
+    reach, ankle height) come from ``first``."""
+
+    def cat(a: Array, b: Array) -> Array:
+        return np.concatenate([a, b])
+
+    f, s = first, second
+    return StepContext(
+        free=np.concatenate([f.free, s.free]),
+        e=cat(f.e, s.e),
+        facing=cat(f.facing, s.facing),
+        free_target=cat(f.free_target, s.free_target),
+        free_yaw=cat(f.free_yaw, s.free_yaw),
+        free_pitch=cat(f.free_pitch, s.free_pitch),
+        pelvis_target=cat(f.pelvis_target, s.pelvis_target),
+        pelvis_height=cat(f.pelvis_height, s.pelvis_height),
+        pelvis_yaw=cat(f.pelvis_yaw, s.pelvis_yaw),
+        pelvis_pitch=cat(f.pelvis_pitch, s.pelvis_pitch),
+        hip_offsets=f.hip_offsets,
+        leg_reach=f.leg_reach,
+        ankle_height=f.ankle_height,
+    )
+
+
 @dataclass(frozen=True)
 class GestureContext:
     """Parameters of a batch of ``M`` gestures: facing digits ``(M,)`` and exaggeration."""

@@ -7,6 +7,7 @@ All times in seconds, tempo in quarter notes per minute (BPM), exaggeration and 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -30,8 +31,13 @@ def action_seconds(sixteenths: int, tempo_bpm: float) -> float:
     return sixteenths * sixteenth_seconds(tempo_bpm)
 
 
-def anticipation_seconds(action_s: float, timing: float) -> float:
-    """Anticipation phase ``(0.5 + 0.4 * timing) * T_A``; the action phase is the rest."""
+@overload
+def anticipation_seconds(action_s: float, timing: float) -> float: ...
+@overload
+def anticipation_seconds(action_s: Array, timing: Array) -> Array: ...
+def anticipation_seconds(action_s: float | Array, timing: float | Array) -> float | Array:
+    """Anticipation phase ``(0.5 + 0.4 * timing) * T_A``; the action phase is the rest
+    (seconds; of one action, or of ``(M,)`` actions)."""
     return (0.5 + TIMING_C * timing) * action_s
 
 
@@ -46,20 +52,26 @@ def effective_exaggeration(digit_ex: float | Array, run_ex: float | Array) -> Ar
     return np.where(r <= 0.5, d * 2.0 * r, d + (1.0 - d) * (2.0 * r - 1.0))
 
 
-def key_times(phases: Sequence[str], start: float, action_s: float, timing: float) -> Array:
-    """Times ``(K + 1,)`` of the start pose and of the K key poses of an action, seconds.
+def key_times(
+    phases: Sequence[str], start: float, action_s: float | Array, timing: float | Array
+) -> Array:
+    """Times ``(K + 1,)`` of the start pose and of the K key poses of an action, seconds;
+    ``(M, K + 1)`` for ``M`` actions of the same phases starting together (``action_s`` and
+    ``timing`` arrays ``(M,)``).
 
     Key poses whose poser is in the ``anticipation`` phase share the anticipation time evenly,
     the others share the action phase. A phase without posers holds the pose through its time
     (the start pose is then keyed at the split: a long hold before a sudden move is what full
     anticipation looks like).
     """
-    split = start + anticipation_seconds(action_s, timing)
-    end = start + action_s
+    length = np.asarray(action_s, dtype=np.float64)
+    split = start + anticipation_seconds(length, np.asarray(timing, dtype=np.float64))
+    end = start + length
     n_anti = sum(1 for p in phases if p == "anticipation")
     n_act = len(phases) - n_anti
     first = start if n_anti else split
-    times = [first]
+    times: list[float | Array] = [first]
     times += [start + (split - start) * i / n_anti for i in range(1, n_anti + 1)]
     times += [split + (end - split) * i / n_act for i in range(1, n_act + 1)]
-    return np.array(times, dtype=np.float64)
+    columns = np.broadcast_arrays(*(np.asarray(c, dtype=np.float64) for c in times))
+    return np.stack(columns, axis=-1)

@@ -17,31 +17,33 @@ Array = NDArray[np.float64]
 
 
 def monotone_tangents(times: Array, values: Array) -> Array:
-    """Fritsch-Carlson tangents ``(K, D)`` for keys ``times (K,)``, ``values (K, D)``.
+    """Fritsch-Carlson tangents ``(..., K, D)`` for keys ``times (..., K)``, ``values (..., K, D)``
+    (a leading batch axis is optional: one row or ``M`` rows in one call).
 
     End tangents are zero (ease in and out); interior tangents are zero where the
     neighbouring slopes differ in sign, else their harmonic mean.
     """
-    k = times.shape[0]
+    k = times.shape[-1]
     tangents = np.zeros_like(values)
     if k < 3:
         return tangents
-    h = np.diff(times)[:, None]
-    slope = np.diff(values, axis=0) / np.where(h > 0, h, 1.0)
-    s0, s1 = slope[:-1], slope[1:]
-    h0, h1 = h[:-1], h[1:]
+    h = np.diff(times, axis=-1)[..., None]
+    slope = np.diff(values, axis=-2) / np.where(h > 0, h, 1.0)
+    s0, s1 = slope[..., :-1, :], slope[..., 1:, :]
+    h0, h1 = h[..., :-1, :], h[..., 1:, :]
     same = s0 * s1 > 0
     w0, w1 = 2.0 * h1 + h0, h1 + 2.0 * h0
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         harmonic = (w0 + w1) / (w0 / s0 + w1 / s1)
-    tangents[1:-1] = np.where(same, harmonic, 0.0)
+    tangents[..., 1:-1, :] = np.where(same, harmonic, 0.0)
     return tangents
 
 
 class TimelineBatch:
     """Timelines of ``n`` rows of ``dim`` values, each a run of key poses.
 
-    ``set_row`` replaces one row's keys; ``sample`` evaluates all rows at one time.
+    ``set_row`` replaces one row's keys (``set_rows`` many at once); ``sample`` evaluates all
+    rows at one time.
     """
 
     def __init__(self, initial: Array, max_keys: int = 12) -> None:
@@ -55,16 +57,22 @@ class TimelineBatch:
 
     def set_row(self, row: int, times: Array, values: Array) -> None:
         """Give ``row`` the keys ``times (K,)`` (non-decreasing) and ``values (K, dim)``."""
-        k = times.shape[0]
+        self.set_rows(np.array([row]), times[None], values[None])
+
+    def set_rows(self, rows: NDArray[np.int_], times: Array, values: Array) -> None:
+        """Give each of ``rows (M,)`` (distinct) its keys ``times (M, K)`` (non-decreasing
+        along K) and ``values (M, K, dim)``: one batch of numpy calls for a whole troupe."""
+        k = times.shape[1]
         if k > self.max_keys:
             raise ValueError(f"{k} key poses exceed the timeline's {self.max_keys}")
-        self.times[row, :k] = times
-        self.times[row, k:] = times[-1]
-        self.values[row, :k] = values
-        self.values[row, k:] = values[-1]
-        self.tangents[row] = 0.0
-        self.tangents[row, :k] = monotone_tangents(times, values)
-        self.end[row] = times[-1]
+        self.times[rows, :k] = times
+        self.times[rows, k:] = times[:, -1:]
+        self.values[rows, :k] = values
+        self.values[rows, k:] = values[:, -1:]
+        tangents = np.zeros((len(rows), self.max_keys, values.shape[2]))
+        tangents[:, :k] = monotone_tangents(times, values)
+        self.tangents[rows] = tangents
+        self.end[rows] = times[:, -1]
 
     def sample(self, t: float, rows: Array | None = None) -> Array:
         """Values ``(n, dim)`` (or of ``rows`` only) at time ``t`` seconds."""

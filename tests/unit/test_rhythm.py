@@ -178,6 +178,18 @@ def test_empty_action_phase_holds_the_last_key_pose_after_the_split() -> None:
     assert times[-1] <= start + t_a
 
 
+def test_key_times_of_a_batch_are_those_of_each_action() -> None:
+    phases = [ANTI, ANTI, ACT, ACT, ACT]
+    lengths = np.array([0.6, 0.45, 1.2])
+    timings = np.array([0.0, 0.5, 1.0])
+    batch = key_times(phases, 1.25, lengths, timings)
+    assert batch.shape == (3, len(phases) + 1)
+    for row, length, timing in zip(batch, lengths, timings, strict=True):
+        assert row.tobytes() == key_times(phases, 1.25, float(length), float(timing)).tobytes()
+    held = key_times([ACT], 0.5, lengths, timings)  # no anticipation: keyed from the split
+    assert held[:, 0].tolist() == (0.5 + (0.5 + 0.4 * timings) * lengths).tolist()
+
+
 def test_no_posers_is_a_single_start_key() -> None:
     times = key_times([], 0.5, 0.6, 0.5)
     assert times.shape == (1,)

@@ -54,3 +54,19 @@ def test_never_overshoots_a_key(values: list[float]) -> None:
         seg = y[(ts >= k) & (ts <= k + 1)]
         lo, hi = min(values[k], values[k + 1]), max(values[k], values[k + 1])
         assert np.all(seg >= lo - 1e-12) and np.all(seg <= hi + 1e-12)
+
+
+def test_set_rows_keys_many_rows_exactly_as_one_at_a_time() -> None:
+    rng = np.random.default_rng(3)
+    initial = rng.normal(size=(5, 4))
+    times = np.sort(rng.uniform(0.0, 2.0, (3, 6)), axis=1)
+    values = rng.normal(size=(3, 6, 4))
+    rows = np.array([4, 0, 2])
+    one, many = TimelineBatch(initial, max_keys=8), TimelineBatch(initial, max_keys=8)
+    for row, ts, vs in zip(rows, times, values, strict=True):
+        one.set_row(int(row), ts, vs)
+    many.set_rows(rows, times, values)
+    for name in ("times", "values", "tangents", "end"):
+        assert getattr(one, name).tobytes() == getattr(many, name).tobytes(), name
+    for t in (0.0, 0.7, 1.3, 2.5):
+        assert one.sample(t).tobytes() == many.sample(t).tobytes()
