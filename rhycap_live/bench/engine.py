@@ -147,6 +147,7 @@ def bench_engine(
         "ms_median": float(np.median(ms)),
         "ms_mean": float(ms.mean()),
         "ms_p95": float(np.percentile(ms, 95)),
+        "ms_p99": float(np.percentile(ms, 99)),
         "ms_max": float(ms.max()),
         "dancer_frames_per_s": dancers * frames / total,
         "wall_s": total,
@@ -442,10 +443,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "what",
         nargs="?",
-        choices=("all", "engine", "ik", "planner", "live", "render"),
+        choices=("all", "engine", "ik", "planner", "live", "render", "targets"),
         default="all",
-        help="which benchmark to run (default: all = engine, ik, planner and render; live needs a"
-        " running JACK server or ALSA sequencer, so only `bench live` runs it)",
+        help="which benchmark to run (default: all = engine, ik, planner, render and the targets"
+        " table; live needs a running JACK server or ALSA sequencer, so only `bench live` runs"
+        " it; targets starts a JACK dummy server for its live rows when none runs)",
     )
     parser.add_argument(
         "--quick", action="store_true", help="few frames and repeats (a smoke run, for tests)"
@@ -455,10 +457,12 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def run(argv: Sequence[str] | None = None) -> int:
-    """``rhycap-live bench [all|engine|ik|planner|live|render] [--quick] [--json FILE]``;
-    prints the report. ``all`` is engine, ik, planner and render: ``live`` (MIDI through a
-    virtual port, :mod:`rhycap_live.bench.live`) needs a MIDI server running, so it runs only
-    when asked for (without one it prints how to start JACK and returns 0).
+    """``rhycap-live bench [all|engine|ik|planner|live|render|targets] [--quick] [--json
+    FILE]``; prints the report. ``all`` is engine, ik, planner, render and the targets table
+    (:mod:`rhycap_live.bench.targets`): ``live`` (MIDI through a virtual port,
+    :mod:`rhycap_live.bench.live`) needs a MIDI server running, so it runs only when asked
+    for (without one it prints how to start JACK and returns 0); the targets table starts a
+    JACK dummy server for its live rows when none runs.
 
     ``argv`` is what follows ``bench`` on the command line (``sys.argv[1:]`` if None).
     Returns 0 when the benchmarks ran (whether or not they met their targets), 2 on bad
@@ -511,9 +515,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     if args.what == "live":  # not in "all": it needs a MIDI server
         from . import live as live_bench  # imports this module: not at the top
 
-        live_res = live_bench.bench_live(
-            live_bench.QUICK_HITS if args.quick else live_bench.HITS, quick=args.quick
-        )
+        live_res = live_bench.bench_live(args.quick)
         out["live"] = live_res
         print()
         print("\n".join(live_bench.report_lines(live_res)))
@@ -528,6 +530,18 @@ def run(argv: Sequence[str] | None = None) -> int:
         else:
             out["render"] = render_res
             print("\n".join(render_bench.report_lines(render_res)))
+    if args.what in ("all", "targets"):
+        from . import targets as targets_bench  # the live rows need rtmidi: not at the top
+
+        try:
+            target_rows, live_res = targets_bench.bench_targets(args.quick, out.get("engine"))
+        except FileNotFoundError as exc:
+            print(f"rhycap-live bench: {exc}", file=sys.stderr)
+            return 1
+        out["targets"] = [row.as_json() for row in target_rows]
+        out["targets_live"] = live_res
+        print()
+        print("\n".join(targets_bench.table_lines(target_rows)))
     write_json(args.json, out)
     return 0
 

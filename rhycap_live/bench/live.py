@@ -1,52 +1,59 @@
 """Benchmark of the live input path (``rhycap-live bench live``): drum hits through a
-virtual MIDI port into the director, beside a bare mido callback.
+virtual MIDI port, to the first frame that shows them, and how many are lost.
 
-Everything runs in one process on the JACK API (else the first MIDI API that works; it needs a
-running server, which is why ``bench all`` leaves this one out). A python-rtmidi ``MidiOut``
-sender in its own thread plays kick note-ons (note 36) into a virtual port, recording
-:func:`time.monotonic` at each send; the send index is carried in the channel and velocity,
-so every message received is matched to its send and every missing one counted.
+It needs a running MIDI server (JACK, else the first MIDI API that works), which is why
+``bench all`` leaves it out (``bench targets`` starts a JACK dummy server itself when none
+runs). A python-rtmidi ``MidiOut`` sender in its own thread plays kick note-ons (note 36)
+into a virtual port, recording :func:`time.monotonic` at each send; the send index is carried
+in the channel and velocity, so every message received is matched to its send and every
+missing one counted.
 
-- **ours**: our :class:`~rhycap_live.live.ports.PortInput` (RtMidi's own C++ queue, drained
-  every frame) in the real frame loop of ``rhycap-live live`` in the main thread: a troupe of
-  ``lions`` lions on a stage (:func:`rhycap_live.bench.planner.troupe_stage`; lions 1.. walk
-  ``plays/procession.toml``, lion 0 dances to the kit), the default mapping's conductor, the
-  wall clock at 60 fps. First a few hits aimed just after grid lines, a step apart (so the
-  lion is free for each), then ``hits`` kicks ~2 ms apart. Per hit: send -> RtMidi's arrival
-  stamp (as ``PortInput`` rebuilds it), send -> drained (the frame's poll that got it: this
-  waits for the frame, so up to one frame), drained -> scheduled (``Conductor.feed`` of the
-  frame's events, ``Conductor.due``, ``Director.schedule``: our processing), and for every
-  hit that starts at once (on or after its grid line, lion 0 free), whether the frame at or
-  next after its arrival shows its action (the action's start is at or before that frame's
-  time). In the burst the lion is busy with a step: those hits wait for it to end (the
-  newest waiting hit wins), so the check is about the grid hits and any burst hit that
-  happens to start at once.
-- **loss**, the measurement behind reading RtMidi's queue instead of a Python callback (with
-  JACK, python-rtmidi calls a callback from JACK's realtime thread, which must take the GIL):
-  the same ``hits`` kicks into a bare mido input whose callback only appends
-  ``time.monotonic()`` (with the message, to match it; the rtmidi backend on the same API),
-  once with the main thread idle (sleeping) and once busy running the same troupe flat out
-  (``Director.advance`` frame after frame); a python-rtmidi ``MidiIn`` with a trivial
-  ``set_callback`` under the same busy loop; and our queue under the same busy loop.
-  Messages lost, and send -> receipt.
+- **latency** (:func:`bench_latency`), at 60 and at 120 fps: our
+  :class:`~rhycap_live.live.ports.PortInput` (RtMidi's own C++ queue, drained every frame)
+  in the frame loop of ``rhycap-live live`` in the main thread (wait for the wall clock to
+  reach the frame's time, poll, ``Conductor.feed``, ``Conductor.due``,
+  ``Director.schedule``, ``Director.advance``): a troupe of ``lions`` lions on a stage
+  (:func:`rhycap_live.bench.planner.troupe_stage`; lions 1.. walk
+  ``plays/procession.toml``, lion 0 dances to the kit), the default mapping's conductor on a
+  fixed 150 BPM grid. One kick every ``HIT_EVERY`` s at a random phase (lion 0 is free for
+  each). Per kick: send -> RtMidi's arrival stamp, send -> the poll that drained it (it waits
+  for the frame), send -> that frame ready (after its advance: the **raw** latency, what
+  a frame can show at best), and send -> the first frame that **shows its effect**. The
+  effect is pluggable (:class:`Effect`); :class:`ActionStart` (the step the kick triggers
+  starts) is the default: a quantised step cannot start before its sixteenth line, so an
+  early kick waits up to half a sixteenth for it (what the accent layer answers at once).
+- **loss in the show** (:func:`bench_show_loss`): ``RATE`` kicks a second for a few
+  seconds into ``rhycap-live live`` itself (a subprocess on the troupe stage with the
+  procession, the trace on), counted in its trace's ``hit`` lines.
+- **receivers** (:func:`bench_loss`), the measurement behind reading RtMidi's queue instead
+  of a Python callback (with JACK, python-rtmidi calls a callback from JACK's realtime
+  thread, which must take the GIL): the same kicks at ``RATE`` into a bare mido input whose
+  callback only appends ``time.monotonic()``, once with the main thread idle and once busy
+  running the troupe flat out; a python-rtmidi ``MidiIn`` with a trivial ``set_callback``
+  under the busy loop; and our queue under the same busy loop. Messages lost, and
+  send -> receipt.
 
-Targets: drained -> scheduled p99 under 1 ms, and every hit on or after its grid line shows
-in the next frame. Missing a target is reported, not an error.
+Targets (``rhycap-live bench targets`` prints them with the others): hit -> first frame
+that shows its effect, p99 within one frame period + 3 ms; no hit lost at 10,000 messages
+a second. Missing a target is reported, not an error.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
+import signal
+import subprocess
 import sys
-import threading
+import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import mido
 import numpy as np
@@ -54,45 +61,47 @@ import rtmidi
 
 from ..app import build_director, load_phrases
 from ..core.commands import Command, PlaySettings, script_commands
-from ..core.conductor import Conductor
-from ..core.director import Director
-from ..core.events import MidiEvent
+from ..core.conductor import Conductor, HitRecord
+from ..core.director import Director, Frame
 from ..core.stage import Stage
 from ..formats.mapping import default_mapping
 from ..formats.play import load_play
-from ..live.ports import PortError, PortInput, find_port, pick_api
+from ..live.ports import PortError, PortInput, pick_api
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
 from .report import banner, machine, parse, write_json
+from .sender import INDEX_SPACE, KICK, SenderProcess
 
-#: The kick: ``step`` in the default (General MIDI) mapping.
-KICK = 36
-#: Hits of a full run, and of ``--quick``.
-HITS = 1000
-QUICK_HITS = 200
-#: Seconds between the kicks of the burst.
-SPACING = 0.002
-#: The grid check's hits (aimed just after a line, a step apart), full and quick.
-GRID_HITS = 12
-QUICK_GRID_HITS = 3
+#: Frame rates of the latency runs.
+FPS = (60.0, 120.0)
+#: Kicks per latency run, full and ``--quick``.
+HITS = 60
+QUICK_HITS = 8
+#: Seconds from one latency kick to the next, and the random delay added to each (the
+#: step lasts 0.4 s and may wait 0.05 s for its line: the lion is free for every kick).
+HIT_EVERY = 0.6
+HIT_JITTER = 0.1
+#: Messages a second of the loss runs, and their seconds (full, quick).
+RATE = 10_000.0
+LOSS_SECONDS = 5.0
+QUICK_LOSS_SECONDS = 1.0
+#: Kicks of the receivers' comparison (full, quick), at ``RATE``.
+RECEIVER_HITS = 4000
+QUICK_RECEIVER_HITS = 1000
 #: The conductor's tempo (a fixed free grid), BPM: a sixteenth of 0.1 s, a step of 0.4 s.
 BPM = 150.0
-#: Sixteenths from one grid-check hit's line to the next (the step lasts 4).
-GRID_EVERY = 5
-#: Grid-check hits land this far after their line, at most (fraction of a sixteenth).
-GRID_LATE = 0.3
-#: Seconds the sender waits before its first message, and after the grid hits.
+#: Seconds the sender waits before its first message.
 LEAD = 0.3
-GAP = 0.2
 #: Seconds the loop goes on after the last send (so every message can arrive).
 TAIL = 0.3
-#: Seconds to wait for a virtual port to appear in the port list.
-CONNECT_TIMEOUT = 5.0
-#: Messages a channel-and-velocity index tells apart (16 channels x velocities 1-127).
-INDEX_SPACE = 16 * 127
-#: Target: drained -> scheduled, p99, milliseconds.
-TARGET_MS = 1.0
-#: Seed of the grid hits' offsets.
+#: Seconds to wait for the show's virtual port to appear (a subprocess that loads the
+#: stage and plans first).
+SHOW_STARTUP = 30.0
+#: Seconds the show runs on after the last send of a loss run, before it is stopped.
+DRAIN = 1.0
+#: Target: hit -> shown, p99, this many milliseconds over one frame period.
+SLACK_MS = 3.0
+#: Seed of the latency kicks' phases.
 SEED = 20062
 #: mido's rtmidi backend names of our ``--midi-api`` names.
 MIDO_APIS = {
@@ -111,12 +120,6 @@ START_HINT = (
 # ---------------------------------------------------------------- messages
 
 
-def note_on(index: int) -> list[int]:
-    """The kick note-on that carries send ``index`` (channel and velocity, cyclic)."""
-    code = index % INDEX_SPACE
-    return [0x90 | (code // 127), KICK, 1 + code % 127]
-
-
 def decode(status: int, velocity: int, last: int) -> int:
     """The send index of a note-on (its status byte and velocity): the first index after
     ``last`` with that code (so up to ``INDEX_SPACE - 1`` lost in a row are still told
@@ -125,36 +128,10 @@ def decode(status: int, velocity: int, last: int) -> int:
     return last + 1 + (code - (last + 1)) % INDEX_SPACE
 
 
-class Sender(threading.Thread):
-    """Sends ``messages`` at ``targets`` (``time.monotonic()`` seconds), stamping each send."""
-
-    def __init__(self, out: rtmidi.MidiOut, messages: list[list[int]], targets: list[float]):
-        super().__init__(name="rhycap-live bench sender", daemon=True)
-        self.out = out
-        self.messages = messages
-        self.targets = targets
-        self.sent = np.full(len(messages), np.nan)
-        self.done = threading.Event()
-
-    def run(self) -> None:
-        clock = time.monotonic
-        try:
-            for i, (message, target) in enumerate(zip(self.messages, self.targets, strict=True)):
-                wait = target - clock()
-                if wait > 0:
-                    time.sleep(wait)
-                self.sent[i] = clock()
-                self.out.send_message(message)
-        finally:
-            self.done.set()
-
-    def finished(self) -> bool:
-        """The last message went out at least ``TAIL`` seconds ago."""
-        return self.done.is_set() and time.monotonic() > float(np.nanmax(self.sent)) + TAIL
-
-
-def burst_targets(n: int, t0: float) -> list[float]:
-    return [t0 + i * SPACING for i in range(n)]
+def burst_targets(n: int, t0: float, rate: float = RATE) -> list[float]:
+    """``n`` send times from ``t0`` at ``rate`` messages a second (the sender catches up
+    in small bursts where a sleep overshoots)."""
+    return [t0 + i / rate for i in range(n)]
 
 
 # ---------------------------------------------------------------- ports
@@ -181,26 +158,6 @@ def find_api() -> tuple[str, int] | None:
             return pick_api(None)
         except PortError:
             return None
-
-
-def connect(api: int, port: str) -> rtmidi.MidiOut:
-    """A sender connected to the virtual input ``port`` (waits for it to appear)."""
-    out = rtmidi.MidiOut(api, "rhycap-live bench sender")
-    deadline = time.monotonic() + CONNECT_TIMEOUT
-    while True:
-        index = find_port(out.get_ports(), port)
-        if index is not None:
-            out.open_port(index, "out")
-            return out
-        if time.monotonic() > deadline:
-            out.delete()
-            raise RuntimeError(f"the virtual port {port!r} did not appear")
-        time.sleep(0.01)
-
-
-def close_out(out: rtmidi.MidiOut) -> None:
-    out.close_port()
-    out.delete()
 
 
 _names = iter(range(1_000_000))
@@ -246,7 +203,7 @@ def make_troupe(lions: int, seconds: float) -> Troupe:
     return troupe
 
 
-def busy_loop(director: Director, sender: Sender, drain: Callable[[], object] | None) -> int:
+def busy_loop(director: Director, sender: SenderProcess, drain: Callable[[], object] | None) -> int:
     """The troupe flat out (simulated time at 60 fps, no waiting) until the sender is done,
     draining ``drain`` before each frame; returns the frames run."""
     k = 0
@@ -291,46 +248,103 @@ def _receipts(sent: np.ndarray, got: list[tuple[float, int, int]]) -> tuple[np.n
     return at, int(np.isnan(at).sum()), strays
 
 
-# ---------------------------------------------------------------- ours, live
+# ---------------------------------------------------------------- effects
 
 
-def bench_ours(api: int, troupe: Troupe, hits: int, grid_hits: int) -> dict[str, Any]:
-    """Our PortInput in the live frame loop (see the module's doc)."""
-    fps = DEFAULT_FPS
+class Effect(Protocol):
+    """Which hits a frame shows the effect of: the pluggable half of the hit -> shown
+    measure. The frame loop calls :meth:`shown` once per frame, in order, right after
+    ``Director.advance``; ``fed`` are the kicks the conductor took before it (send index and
+    hit record). It returns the send indices whose effect this frame is the first to show.
+    (The accent layer's measure, the first frame whose head pose differs from the frame
+    without the hit, is one more implementation.)"""
+
+    #: What "shows its effect" means, for the report.
+    label: str
+
+    def shown(self, frame: Frame, fed: Sequence[tuple[int, HitRecord]]) -> list[int]: ...
+
+
+#: Builds an :class:`Effect` for a run, from its director and conductor (before the first
+#: frame).
+EffectFactory = Callable[[Director, Conductor], Effect]
+
+
+class ActionStart:
+    """A hit shows when the step it triggers starts on lion 0 (its ``midi`` stance record).
+
+    A step starts at ``max(line, hit, lion free)`` (``core.quantiser``): a late hit on a free
+    lion starts at once, an early one waits for its sixteenth line. The step that starts at
+    ``T`` belongs to the newest kick pending at or before ``T`` (the quantiser keeps the
+    newest waiting hit); older pending kicks were replaced and never show. ``at_once`` holds
+    the kicks whose step started at the kick's own time."""
+
+    label = "its action starts"
+
+    def __init__(self, director: Director, conductor: Conductor) -> None:
+        self.pending: list[tuple[int, float]] = []
+        self.at_once: set[int] = set()
+
+    def shown(self, frame: Frame, fed: Sequence[tuple[int, HitRecord]]) -> list[int]:
+        self.pending += [(i, h.t) for i, h in fed if h.command is not None]
+        out = []
+        for r in frame.actions:
+            if r.dancer != 0 or r.kind != "stance" or r.source != "midi" or not self.pending:
+                continue
+            due = [p for p in self.pending if p[1] <= r.t_start + 1e-6] or self.pending[:1]
+            index, t_hit = due[-1]
+            out.append(index)
+            if abs(t_hit - r.t_start) <= 1e-9:
+                self.at_once.add(index)
+            self.pending = [p for p in self.pending if p[1] > t_hit]
+        return out
+
+
+# ---------------------------------------------------------------- latency
+
+
+def latency_targets(start: float, hits: int, rng: np.random.Generator) -> list[float]:
+    """Send times (``time.monotonic()``): one kick every ``HIT_EVERY`` s, each up to
+    ``HIT_JITTER`` s later at random (uniform over the grid and the frames), so every kick
+    finds lion 0 free."""
+    return [start + LEAD + i * HIT_EVERY + float(rng.uniform(0, HIT_JITTER)) for i in range(hits)]
+
+
+def bench_latency(
+    api: int,
+    troupe: Troupe,
+    fps: float,
+    hits: int,
+    effect: EffectFactory = ActionStart,
+    seed: int = SEED,
+) -> dict[str, Any]:
+    """Kicks through a virtual port into the frame loop of ``rhycap-live live`` (see the
+    module's doc) at ``fps``; per kick, send -> the first frame that polled it (ready:
+    after its advance) and send -> the first frame that shows its effect."""
     mapping = default_mapping()
     director = troupe.director()
     conductor = Conductor(mapping, director.lions, BPM, "fixed", load_phrases(mapping))
     conductor.busy = director.busy_until
+    probe = effect(director, conductor)
     start = time.monotonic()
 
     def now() -> float:
         return time.monotonic() - start
 
-    name = port_name("ours")
+    name = port_name(f"latency{fps:g}")
     port = PortInput(api, name, now, virtual=True)
-    out = connect(api, name)
     try:
+        sender = SenderProcess(api, name)
         start = time.monotonic()  # the show starts now (the clock `now` reads this)
-        rng = np.random.default_rng(SEED)
-        first = math.ceil(LEAD / conductor.free.sixteenth(0.0)) + 1
-        lines = [first + GRID_EVERY * j for j in range(grid_hits)]
-        step = conductor.free.sixteenth(0.0)
-        grid_targets = [
-            start + conductor.free.line_time(m) + rng.uniform(0, GRID_LATE) * step for m in lines
-        ]
-        t_burst = (grid_targets[-1] + GAP) if grid_targets else start + LEAD
-        targets = grid_targets + burst_targets(hits, t_burst)
-        sender = Sender(out, [note_on(i) for i in range(len(targets))], targets)
-        n = len(targets)
-        stamp = np.full(n, np.nan)
-        drained = np.full(n, np.nan)
-        scheduled = np.full(n, np.nan)
-        eligible = np.zeros(n, dtype=bool)
-        started: dict[float, tuple[int, float]] = {}  # lion 0's midi steps: start -> frame
-        frame_ms: list[float] = []
+        sender.start(latency_targets(start, hits, np.random.default_rng(seed)), TAIL)
+        stamp = np.full(hits, np.nan)
+        polled = np.full(hits, -1)  # the frame whose poll drained the kick
+        shown = np.full(hits, -1)  # the first frame that shows its effect
+        polls: list[float] = []  # wall time of each frame's poll
+        ready: list[float] = []  # ... and of its frame, advanced
+        planned: list[bool] = []  # whether the frame (re)planned a path
         late_frames = 0
         last, strays, k = -1, 0, 0
-        sender.start()
         while not sender.finished():
             t = k / fps
             wait = t - now()
@@ -338,104 +352,143 @@ def bench_ours(api: int, troupe: Troupe, hits: int, grid_hits: int) -> dict[str,
                 time.sleep(wait)
             elif wait < -1.0 / fps:
                 late_frames += 1
-            events = port.poll()
-            t_drained = time.monotonic()
-            mine: list[int] = []
-            for event in events:
-                i = -1
-                if event.type == "note_on" and event.note == KICK and event.raw:
-                    i = decode(event.raw[0], event.velocity, last)
-                    if i >= n or not math.isnan(stamp[i]):
-                        strays, i = strays + 1, -1
-                    else:
-                        last = i
-                        mine.append(i)
-                        stamp[i] = event.t
-                conductor.feed(event)
-                if i >= 0:  # (a dict look-up and a compare: inside the timed span)
-                    eligible[i] = _starts_at_hit(conductor, event)
+            t_poll = time.monotonic()
+            fed: list[tuple[int, HitRecord]] = []
+            for event in port.poll():
+                hit = conductor.feed(event)
+                if event.type != "note_on" or event.note != KICK or not event.raw:
+                    continue
+                i = decode(event.raw[0], event.velocity, last)
+                if i >= hits or not math.isnan(stamp[i]):
+                    strays += 1
+                    continue
+                last, stamp[i], polled[i] = i, event.t, k
+                if hit is not None:
+                    fed.append((i, hit))
             director.schedule(conductor.due(t))
-            t_scheduled = time.monotonic()
             frame = director.advance(t)
-            t_shown = time.monotonic()
-            frame_ms.append((t_shown - t_drained) * 1e3)
-            drained[mine] = t_drained
-            scheduled[mine] = t_scheduled
-            for r in frame.actions:
-                if r.dancer == 0 and r.kind == "stance" and r.source == "midi":
-                    started[r.t_start] = (k, t_shown)
+            ready.append(time.monotonic())
+            polls.append(t_poll)
+            planned.append(bool(frame.plans))
+            for i in probe.shown(frame, fed):
+                if shown[i] < 0:
+                    shown[i] = k
             conductor.messages.clear()
             k += 1
         sender.join()
     finally:
         port.close()
-        close_out(out)
 
     sent = sender.sent
-    burst = slice(grid_hits, n)
-    lost = int(np.isnan(stamp).sum())
-    check = _grid_check(stamp, eligible, started, sent, fps)
+    ready_at = np.asarray(ready)
+    poll_at = np.asarray(polls)
+    got = polled >= 0
+    to_frame = np.where(got, ready_at[np.maximum(polled, 0)] - sent, np.nan)
+    has = shown >= 0
+    to_shown = np.where(has, ready_at[np.maximum(shown, 0)] - sent, np.nan)
+    at_once = np.zeros(hits, dtype=bool)
+    for i in getattr(probe, "at_once", ()):
+        at_once[i] = True
+    # the first frame at or after a kick's arrival stamp: polled there, it waited no longer
+    due = np.ceil(stamp * fps - 1e-9)
     return {
-        "api_port": name,
+        "fps": fps,
+        "period_ms": 1e3 / fps,
         "hits": hits,
-        "grid_hits": grid_hits,
-        "sent": n,
-        "received": n - lost,
-        "lost": lost,
+        "received": int(got.sum()),
+        "lost": int((~got).sum()),
         "strays": strays,
         "frames": k,
         "late_frames": late_frames,
-        "frame_ms": stats_ms(np.asarray(frame_ms) / 1e3),
-        "send_to_stamp_ms": stats_ms((start + stamp - sent)[burst]),
-        "send_to_drained_ms": stats_ms((drained - sent)[burst]),
-        "drained_to_scheduled_ms": stats_ms((scheduled - drained)[burst]),
-        "next_frame": check,
+        "polled_late": int(np.sum(got & (polled > due))),
+        "effect": probe.label,
+        "shown": int(has.sum()),
+        "never_shown": int(np.sum(got & ~has)),
+        "at_once": int(at_once.sum()),
+        "frame_work_ms": stats_ms(ready_at - poll_at),
+        "frames_planned": int(np.sum(planned)),
+        "frame_work_unplanned_ms": stats_ms((ready_at - poll_at)[~np.asarray(planned, dtype=bool)]),
+        "send_to_stamp_ms": stats_ms(start + stamp - sent),
+        "send_to_poll_ms": stats_ms(np.where(got, poll_at[np.maximum(polled, 0)] - sent, np.nan)),
+        "send_to_frame_ms": stats_ms(to_frame),
+        "send_to_shown_ms": stats_ms(to_shown),
+        "send_to_shown_at_once_ms": stats_ms(to_shown[at_once]),
+        "send_to_shown_waited_ms": stats_ms(to_shown[has & ~at_once]),
     }
 
 
-def _starts_at_hit(conductor: Conductor, event: MidiEvent) -> bool:
-    """Whether the kick just fed starts its step at once: on or after its grid line, with
-    lion 0 free (neither the director nor the quantiser has a step running then); a hit
-    that waits (for its line or the lion) is the conductor's ``waiting`` action."""
-    waiting = conductor.waiting(0, "stance")
-    return waiting is None or waiting.t != event.t
+# ---------------------------------------------------------------- loss in the show
 
 
-def _grid_check(
-    stamp: np.ndarray,
-    eligible: np.ndarray,
-    started: dict[float, tuple[int, float]],
-    sent: np.ndarray,
-    fps: float,
-) -> dict[str, Any]:
-    """For every hit that starts at once (on or after its line, lion 0 free): the frame its
-    action starts in against the first frame at or after its arrival, ``ceil(t * fps)``
-    (its start ``t`` is then at or before that frame's time)."""
-    shown_next = later = missing = 0
-    to_shown: list[float] = []
-    late_by: list[int] = []
-    for i in np.flatnonzero(eligible):
-        t = float(stamp[i])
-        got = started.get(t)
-        if got is None:
-            missing += 1
-            continue
-        k, t_shown = got
-        due = math.ceil(t * fps - 1e-9)
-        to_shown.append(t_shown - float(sent[i]))
-        if k <= due:
-            shown_next += 1
-        else:
-            later += 1
-            late_by.append(k - due)
+def live_command(port: str, api_name: str, trace: Path, seconds: float) -> list[str]:
+    """``rhycap-live live`` headless on the virtual input ``port``: the troupe stage, every
+    lion but the kit's walking the procession, the trace to ``trace``."""
+    return [
+        sys.executable, "-m", "rhycap_live", "live", "--headless", "--midi-api", api_name,
+        "--virtual", port, "--stage", "troupe", "--play", "procession",
+        "--seconds", f"{seconds:g}", "--trace", str(trace),
+    ]  # fmt: skip
+
+
+def trace_hits(trace: Path) -> list[tuple[int, int]]:
+    """``(status byte, velocity)`` of every kick's ``hit`` line of a trace, in order."""
+    out = []
+    with trace.open(encoding="utf-8") as lines:
+        for line in lines:
+            if '"hit"' not in line:
+                continue
+            row = json.loads(line)
+            if row.get("type") == "hit" and row["note"] == KICK:
+                out.append((0x90 | (row["channel"] - 1), row["velocity"]))  # channels 1-16
+    return out
+
+
+def bench_show_loss(api_name: str, api: int, rate: float, seconds: float) -> dict[str, Any]:
+    """``rate`` kicks a second for ``seconds`` from a sender process into ``rhycap-live live``
+    (a subprocess: the real show, ports to trace, stopped by SIGINT once all is sent);
+    counts the ``hit`` lines of its trace against the sends."""
+    n = max(1, round(rate * seconds))
+    name = port_name("show")
+    with tempfile.TemporaryDirectory(prefix="rhycap-bench-") as tmp:
+        trace = Path(tmp) / "live.jsonl"
+        log = (Path(tmp) / "stderr.txt").open("w+", encoding="utf-8")
+        show = subprocess.Popen(
+            live_command(name, api_name, trace, SHOW_STARTUP + seconds + 60.0),
+            stdout=subprocess.PIPE,
+            stderr=log,
+            text=True,
+        )
+        try:
+            sender = SenderProcess(api, name, SHOW_STARTUP)
+            sender.start(burst_targets(n, time.monotonic() + LEAD, rate), TAIL)
+            while not sender.finished():
+                time.sleep(0.05)
+            sender.join()
+            time.sleep(DRAIN)
+            show.send_signal(signal.SIGINT)  # the show ends its frame, closes its trace
+            stdout, _ = show.communicate(timeout=60)
+        finally:
+            if show.poll() is None:
+                show.kill()
+                show.wait()
+            log.seek(0)
+            stderr = log.read()
+            log.close()
+        if show.returncode != 0:
+            raise RuntimeError(f"rhycap-live live failed ({show.returncode}): {stderr[-500:]}")
+        got = trace_hits(trace)
+    sent = sender.sent
+    _, lost, strays = _receipts(sent, [(0.0, status, v) for status, v in got])
+    span = float(sent[-1] - sent[0]) if n > 1 else 0.0
     return {
-        "eligible": int(eligible.sum()),
-        "shown_next_frame": shown_next,
-        "shown_later": later,
-        "frames_late_max": max(late_by, default=0),
-        "missing": missing,
-        "send_to_shown_ms": stats_ms(to_shown),
-        "pass": shown_next > 0 and later == 0 and missing == 0,
+        "rate": rate,
+        "seconds": seconds,
+        "sent": n,
+        "rate_sent": (n - 1) / span if span > 0 else None,
+        "hits_in_trace": len(got),
+        "lost": lost,
+        "strays": strays,
+        "summary": next((x for x in stdout.splitlines() if x.startswith("live:")), ""),
     }
 
 
@@ -493,10 +546,9 @@ def _loss_run(
                     got.append((t, e.raw[0], e.velocity))
 
     try:
-        out = connect(api, name)
+        sender = SenderProcess(api, name)
         director = troupe.director()
-        sender = Sender(out, [note_on(i) for i in range(hits)], burst_targets(hits, clock() + LEAD))
-        sender.start()
+        sender.start(burst_targets(hits, clock() + LEAD), TAIL)
         frames = 0
         if main == "busy":
             frames = busy_loop(director, sender, drain)
@@ -504,7 +556,6 @@ def _loss_run(
             while not sender.finished():
                 time.sleep(0.01)
         sender.join()
-        close_out(out)
     finally:
         close()
     if receiver == "mido":
@@ -527,41 +578,57 @@ def _loss_run(
 # ---------------------------------------------------------------- all
 
 
-def bench_live(hits: int = HITS, lions: int = 8, quick: bool = False) -> dict[str, Any]:
-    """The live benchmark (see the module's doc). ``quick``: fewer grid-check hits.
+def target_ms(fps: float) -> float:
+    """The hit -> shown target at ``fps``: one frame period + ``SLACK_MS``, milliseconds."""
+    return 1e3 / fps + SLACK_MS
+
+
+def bench_live(
+    quick: bool = False,
+    lions: int = 8,
+    fps: Sequence[float] = FPS,
+    effect: EffectFactory = ActionStart,
+    receivers: bool = True,
+) -> dict[str, Any]:
+    """The live benchmark (see the module's doc): latency at each of ``fps``, loss in the
+    show, and (``receivers``) the receivers side by side. ``quick``: few kicks, 1 s of loss.
 
     Returns ``{"available": False, "note": ...}`` when no MIDI API works here."""
-    if hits < 1 or lions < 1:
-        raise ValueError("hits and lions must be >= 1")
+    if lions < 1:
+        raise ValueError("lions must be >= 1")
     found = find_api()
     if found is None:
         return {"available": False, "note": f"no MIDI system works here: {START_HINT}"}
     api_name, api = found
-    grid_hits = QUICK_GRID_HITS if quick else GRID_HITS
-    seconds = LEAD + grid_hits * GRID_EVERY * 60.0 / (4 * BPM) + GAP + hits * SPACING + 2.0
+    hits = QUICK_HITS if quick else HITS
+    seconds = LEAD + hits * HIT_EVERY + 2.0
     t0 = time.perf_counter()
     troupe = make_troupe(lions, max(seconds, 20.0))
     setup = time.perf_counter() - t0
-    ours = bench_ours(api, troupe, hits, grid_hits)
-    loss = bench_loss(api_name, api, troupe, hits)
-    p99 = ours["drained_to_scheduled_ms"]["p99"]
+    latency = [bench_latency(api, troupe, f, hits, effect) for f in fps]
+    loss_s = QUICK_LOSS_SECONDS if quick else LOSS_SECONDS
+    show = bench_show_loss(api_name, api, RATE, loss_s)
+    rows = []
+    if receivers:
+        rows = bench_loss(api_name, api, troupe, QUICK_RECEIVER_HITS if quick else RECEIVER_HITS)
+    targets = {}
+    for run in latency:
+        p99 = run["send_to_shown_ms"]["p99"]
+        key = f"{run['fps']:g}"
+        targets[f"shown_{key}_p99_ms"] = target_ms(run["fps"])
+        targets[f"shown_{key}_pass"] = p99 is not None and p99 <= target_ms(run["fps"])
+    targets["show_lost_pass"] = show["lost"] == 0
     return {
         "available": True,
         "api": api_name,
-        "hits": hits,
         "lions": lions,
         "dancers": 2 * lions,
-        "fps": DEFAULT_FPS,
         "bpm": BPM,
-        "spacing_ms": SPACING * 1e3,
         "setup_s": setup,
-        "ours": ours,
-        "loss": loss,
-        "targets": {
-            "scheduled_p99_ms": TARGET_MS,
-            "scheduled_pass": p99 is not None and p99 < TARGET_MS and ours["lost"] == 0,
-            "next_frame_pass": bool(ours["next_frame"]["pass"]),
-        },
+        "latency": latency,
+        "show_loss": show,
+        "loss": rows,
+        "targets": targets,
     }
 
 
@@ -577,7 +644,7 @@ def _num(x: float | None) -> str:
 
 
 def _stat_row(label: str, s: dict[str, Any]) -> str:
-    return f"  {label:<34}  {_num(s['p50']):>8}  {_num(s['p99']):>8}  {_num(s['max']):>8}"
+    return f"  {label:<40}  {_num(s['p50']):>8}  {_num(s['p99']):>8}  {_num(s['max']):>8}"
 
 
 _RECEIVERS = {
@@ -588,40 +655,58 @@ _RECEIVERS = {
 _MAINS = {"idle": "idle (sleeping)", "busy": "busy troupe loop"}
 
 
+def latency_lines(run: dict[str, Any]) -> list[str]:
+    """One latency run: the per-kick table and its verdict."""
+    target = target_ms(run["fps"])
+    p99 = run["send_to_shown_ms"]["p99"]
+    return [
+        f"  {run['fps']:g} fps (a frame is {run['period_ms']:.2f} ms): {run['received']}/"
+        f"{run['hits']} kicks received, {run['frames']} frames, {run['late_frames']} started"
+        f" over a frame late, {run['polled_late']} kicks polled after their frame",
+        f"  {'per kick, ms':<40}  {'p50':>8}  {'p99':>8}  {'max':>8}",
+        _stat_row("send -> RtMidi arrival stamp", run["send_to_stamp_ms"]),
+        _stat_row("send -> poll (waits for the frame)", run["send_to_poll_ms"]),
+        _stat_row("frame work (poll..advance), per frame", run["frame_work_ms"]),
+        _stat_row(
+            f"  without the {run['frames_planned']} that replanned", run["frame_work_unplanned_ms"]
+        ),
+        _stat_row("send -> next frame ready (raw)", run["send_to_frame_ms"]),
+        _stat_row(f"send -> shown ({run['effect']})", run["send_to_shown_ms"]),
+        _stat_row(f"  of them started at once ({run['at_once']})", run["send_to_shown_at_once_ms"]),
+        _stat_row("  of them waited for their line", run["send_to_shown_waited_ms"]),
+        f"  shown {run['shown']}, never {run['never_shown']}; target send -> shown p99 <="
+        f" {target:.2f} ms: {_pf(p99 is not None and p99 <= target)}",
+    ]
+
+
 def report_lines(res: dict[str, Any]) -> list[str]:
     if not res.get("available"):
         return [f"live: skipped, {res['note']}"]
-    ours = res["ours"]
-    grid = ours["next_frame"]
+    show = res["show_loss"]
+    rate = "-" if show["rate_sent"] is None else f"{show['rate_sent']:,.0f}"
     lines = [
-        f"live: {res['api']} virtual port, {res['hits']} kicks {res['spacing_ms']:g} ms apart"
-        f" from a sender thread; {res['lions']} lions ({res['dancers']} dancers),"
-        f" {res['fps']:g} fps wall clock, {res['bpm']:g} BPM grid",
-        f"  ours in the live frame loop: {ours['received']}/{ours['sent']} received"
-        f" ({ours['lost']} lost; {ours['grid_hits']} of them the grid check's),"
-        f" {ours['frames']} frames, {ours['late_frames']} started over a frame late",
-        f"  frame work (poll..advance) ms p50 {_num(ours['frame_ms']['p50'])}"
-        f" p99 {_num(ours['frame_ms']['p99'])} max {_num(ours['frame_ms']['max'])}"
-        f"; setup (troupe stage, plans) {res['setup_s']:.2f} s",
-        f"  {'per hit, ms':<34}  {'p50':>8}  {'p99':>8}  {'max':>8}",
-        _stat_row("send -> RtMidi arrival stamp", ours["send_to_stamp_ms"]),
-        _stat_row("send -> drained (waits for frame)", ours["send_to_drained_ms"]),
-        _stat_row("drained -> scheduled (ours)", ours["drained_to_scheduled_ms"]),
-        _stat_row("send -> shown (on/after-line hits)", grid["send_to_shown_ms"]),
-        f"  target drained -> scheduled p99 < {TARGET_MS:g} ms:"
-        f" {_pf(res['targets']['scheduled_pass'])}",
-        f"  hits on/after their line on a free lion (start at once): {grid['eligible']};"
-        f" shown in the next frame {grid['shown_next_frame']}, later {grid['shown_later']},"
-        f" never {grid['missing']}: {_pf(res['targets']['next_frame_pass'])}",
+        f"live: {res['api']} virtual port, kicks from a sender process into the frame loop of"
+        f" `live`; {res['lions']} lions ({res['dancers']} dancers) on the troupe stage,"
+        f" {res['bpm']:g} BPM grid; setup (troupe stage, plans) {res['setup_s']:.2f} s",
+    ]
+    for run in res["latency"]:
+        lines += latency_lines(run)
+    lines += [
         "",
-        f"  loss: the same {res['hits']} kicks, receivers side by side",
+        f"  loss in the show (`rhycap-live live`, troupe stage, procession): {show['sent']}"
+        f" kicks in {show['seconds']:g} s ({rate} a second sent); {show['hits_in_trace']} hit"
+        f" lines in the trace, {show['lost']} lost, {show['strays']} strays:"
+        f" {_pf(show['lost'] == 0)}",
+    ]
+    if show["summary"]:
+        lines.append(f"    ({show['summary']})")
+    if not res["loss"]:
+        return lines
+    lines += [
+        "",
+        f"  receivers side by side: the same {res['loss'][0]['sent']} kicks at {RATE:,.0f}/s",
         f"  {'receiver':<32}  {'main thread':<16}  {'received':>9}  {'lost':>5}"
         f"  {'p50 ms':>7}  {'p99 ms':>7}  {'max ms':>7}",
-        f"  {_RECEIVERS['queue']:<32}  {'live frame loop':<16}"
-        f"  {ours['received']:>9}  {ours['lost']:>5}"
-        f"  {_num(ours['send_to_drained_ms']['p50']):>7}"
-        f"  {_num(ours['send_to_drained_ms']['p99']):>7}"
-        f"  {_num(ours['send_to_drained_ms']['max']):>7}",
     ]
     for row in res["loss"]:
         s = row["send_to_receipt_ms"]
@@ -630,14 +715,10 @@ def report_lines(res: dict[str, Any]) -> list[str]:
             f"  {row['received']:>9}  {row['lost']:>5}"
             f"  {_num(s['p50']):>7}  {_num(s['p99']):>7}  {_num(s['max']):>7}"
         )
-    lost = {(r["receiver"], r["main"]): r["lost"] for r in res["loss"]}
-    lines += [
-        "  (ms: send -> callback; for our queue send -> drained, which waits for the frame)",
-        f"  busy troupe loop: our queue lost {lost[('queue', 'busy')]}, the mido callback"
-        f" {lost[('mido', 'busy')]}, the python-rtmidi callback"
-        f" {lost[('rtmidi_callback', 'busy')]}; idle mido callback {lost[('mido', 'idle')]}"
-        " (no GIL contention: what JACK itself drops here, e.g. in xruns)",
-    ]
+    lines.append(
+        "  (ms: send -> callback; for our queue send -> drained, which waits for the frame;"
+        " the idle mido callback shows what JACK itself drops here, e.g. in xruns)"
+    )
     return lines
 
 
@@ -646,7 +727,9 @@ def _parser() -> argparse.ArgumentParser:
         prog="rhycap-live bench live",
         description="Benchmark the live MIDI input path (needs a JACK server or ALSA).",
     )
-    parser.add_argument("--quick", action="store_true", help=f"{QUICK_HITS} hits, not {HITS}")
+    parser.add_argument(
+        "--quick", action="store_true", help=f"{QUICK_HITS} kicks per frame rate, not {HITS}"
+    )
     parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
     return parser
 
@@ -659,7 +742,7 @@ def run(argv: Sequence[str] | None = None) -> int:
         return args
     m = machine()
     banner("live benchmark", args.quick, m)
-    res = bench_live(QUICK_HITS if args.quick else HITS, quick=args.quick)
+    res = bench_live(args.quick)
     print()
     print("\n".join(report_lines(res)))
     write_json(args.json, {"machine": m, "quick": args.quick, "live": res})

@@ -37,7 +37,7 @@ from typing import IO, Any
 SHM_DIR = Path("/dev/shm")
 REGISTRY = "jack-shm-registry"
 #: Name prefixes of the servers our tests and rigs start: ``PREFIX<pid>[-...]``.
-OUR_PREFIXES = ("rhycap-test-", "courtyard-jam-")
+OUR_PREFIXES = ("rhycap-test-", "courtyard-jam-", "rhycap-bench-")
 
 # The registry (jackd2's shm.h): a header (magic "JACK" little-endian, protocol, shm type,
 # size, hdr_len, entry_len), MAX_SERVERS slots (pid, name[257] -> 264 bytes each), then

@@ -15,7 +15,7 @@ from rhycap_live.bench.engine import bench_engine, bench_ik, import_ikpy, run
 
 ENGINE_KEYS = {
     "lions", "dancers", "frames", "fps", "seconds", "warmup_frames",
-    "ms_median", "ms_mean", "ms_p95", "ms_max", "dancer_frames_per_s", "wall_s",
+    "ms_median", "ms_mean", "ms_p95", "ms_p99", "ms_max", "dancer_frames_per_s", "wall_s",
 }  # fmt: skip
 SOLVER_KEYS = {"solves_per_s", "pos_err_mean_m", "pos_err_max_m", "rot_err_mean_deg"}
 
