@@ -1,48 +1,85 @@
 """Smoke test of the live benchmark (``rhycap_live.bench.live``) at a small size: it runs on
 the JACK server of the ``jack`` fixture (tests/conftest.py), reports the keys the report
-needs, and our RtMidi queue loses nothing.
+needs, and our RtMidi queue and the show lose nothing.
 
 Behaviour only: no timing thresholds here (benchmarks report numbers, tests check behaviour).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import pytest
 
 rtmidi = pytest.importorskip("rtmidi")
 
 from rhycap_live.bench import live  # noqa: E402
+from rhycap_live.core.conductor import HitRecord  # noqa: E402
+from rhycap_live.core.director import ActionRecord, Frame  # noqa: E402
 
-OURS_KEYS = {
-    "hits", "grid_hits", "sent", "received", "lost", "strays", "frames", "late_frames",
-    "frame_ms", "send_to_stamp_ms", "send_to_drained_ms", "drained_to_scheduled_ms",
-    "next_frame",
+LATENCY_KEYS = {
+    "fps", "hits", "received", "lost", "strays", "frames", "late_frames", "polled_late",
+    "effect", "shown", "never_shown", "at_once", "frame_work_ms", "send_to_stamp_ms",
+    "send_to_poll_ms", "send_to_frame_ms", "send_to_shown_ms",
 }  # fmt: skip
 LOSS_KEYS = {"receiver", "main", "sent", "received", "lost", "strays", "busy_frames",
              "send_to_receipt_ms"}  # fmt: skip
 
 
-def test_bench_live_small(jack: dict[str, str]) -> None:
-    res = live.bench_live(hits=50, lions=1, quick=True)
+def test_bench_live_small(jack: dict[str, str], monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(live, "QUICK_RECEIVER_HITS", 200)
+    res = live.bench_live(quick=True, lions=1)
     assert res["available"] and res["api"] == "jack"
-    ours = res["ours"]
-    assert set(ours) >= OURS_KEYS
-    assert ours["sent"] == 50 + ours["grid_hits"]
-    assert ours["lost"] == 0 and ours["received"] == ours["sent"] and ours["strays"] == 0
-    for key in ("send_to_stamp_ms", "send_to_drained_ms", "drained_to_scheduled_ms"):
-        assert ours[key]["n"] == 50
-        assert ours[key]["p50"] <= ours[key]["p99"] <= ours[key]["max"]
-    assert ours["drained_to_scheduled_ms"]["p50"] >= 0.0
-    assert ours["next_frame"]["eligible"] >= 1
-    assert {"scheduled_pass", "next_frame_pass"} <= set(res["targets"])
+    assert [run["fps"] for run in res["latency"]] == [60.0, 120.0]
+    for run in res["latency"]:
+        assert set(run) >= LATENCY_KEYS
+        assert run["hits"] == live.QUICK_HITS
+        assert run["lost"] == 0 and run["received"] == run["hits"] and run["strays"] == 0
+        # every kick finds lion 0 free, so every one starts its own step
+        assert run["shown"] == run["hits"] and run["never_shown"] == 0
+        for key in ("send_to_stamp_ms", "send_to_poll_ms", "send_to_frame_ms"):
+            s = run[key]
+            assert s["n"] == run["hits"] and s["p50"] <= s["p99"] <= s["max"], key
+        # a frame cannot show a kick before it has polled it
+        assert run["send_to_shown_ms"]["p50"] >= run["send_to_frame_ms"]["p50"] - 1e-9
+    show = res["show_loss"]
+    assert show["sent"] == round(live.RATE * live.QUICK_LOSS_SECONDS)
+    assert show["lost"] == 0 and show["hits_in_trace"] == show["sent"]
+    assert show["summary"].startswith("live:")
     rows = {(r["receiver"], r["main"]): r for r in res["loss"]}
     assert set(rows) == {("queue", "busy"), ("mido", "idle"), ("mido", "busy"),
                          ("rtmidi_callback", "busy")}  # fmt: skip
     for row in rows.values():
         assert set(row) >= LOSS_KEYS
-        assert row["received"] + row["lost"] == 50
+        assert row["received"] + row["lost"] == 200
     assert rows[("queue", "busy")]["lost"] == 0
-    assert "lost" in "\n".join(live.report_lines(res))
+    report = "\n".join(live.report_lines(res))
+    assert "send -> shown (its action starts)" in report and "loss in the show" in report
+
+
+def _frame(actions: tuple[ActionRecord, ...]) -> Any:
+    return Frame(0.0, None, None, actions)  # type: ignore[arg-type]  # (poses unused)
+
+
+def _step(t: float, dancer: int = 0, source: str = "midi") -> ActionRecord:
+    return ActionRecord(dancer, "stance", "1114", t, t, t + 0.4, 0.5, 0.5, 150.0, (), source)
+
+
+def _hit(t: float) -> HitRecord:
+    return HitRecord(t, "kit", 1, 36, 100, "step", t)
+
+
+def test_action_start_gives_each_step_to_the_newest_kick_before_it() -> None:
+    effect = live.ActionStart(None, None)  # type: ignore[arg-type]  # (it needs neither)
+    assert effect.shown(_frame(()), [(0, _hit(0.10)), (1, _hit(0.13))]) == []
+    # a step of another dancer, or of a play, is no kick's
+    assert effect.shown(_frame((_step(0.2, dancer=2), _step(0.2, source="play"))), []) == []
+    # the step on the line at 0.2 is the newest waiting kick's; the older one was replaced
+    assert effect.shown(_frame((_step(0.2),)), []) == [1]
+    assert effect.pending == []
+    # a late kick starts at once, at its own time
+    assert effect.shown(_frame((_step(0.71),)), [(2, _hit(0.71))]) == [2]
+    assert effect.at_once == {2}
 
 
 def test_no_midi_system_is_a_note_not_a_crash(
