@@ -343,6 +343,8 @@ def bench_latency(
         polls: list[float] = []  # wall time of each frame's poll
         ready: list[float] = []  # ... and of its frame, advanced
         planned: list[bool] = []  # whether the frame (re)planned a path
+        woke: list[float] = []  # how late each frame woke after its time
+        stages: list[tuple[float, float, float]] = []  # poll, conductor + schedule, advance
         late_frames = 0
         last, strays, k = -1, 0, 0
         while not sender.finished():
@@ -353,8 +355,11 @@ def bench_latency(
             elif wait < -1.0 / fps:
                 late_frames += 1
             t_poll = time.monotonic()
+            woke.append(t_poll - start - t)
+            events = port.poll()
+            t_fed = time.monotonic()
             fed: list[tuple[int, HitRecord]] = []
-            for event in port.poll():
+            for event in events:
                 hit = conductor.feed(event)
                 if event.type != "note_on" or event.note != KICK or not event.raw:
                     continue
@@ -366,8 +371,10 @@ def bench_latency(
                 if hit is not None:
                     fed.append((i, hit))
             director.schedule(conductor.due(t))
+            t_scheduled = time.monotonic()
             frame = director.advance(t)
             ready.append(time.monotonic())
+            stages.append((t_fed - t_poll, t_scheduled - t_fed, ready[-1] - t_scheduled))
             polls.append(t_poll)
             planned.append(bool(frame.plans))
             for i in probe.shown(frame, fed):
@@ -406,6 +413,10 @@ def bench_latency(
         "never_shown": int(np.sum(got & ~has)),
         "at_once": int(at_once.sum()),
         "frame_work_ms": stats_ms(ready_at - poll_at),
+        "woke_late_ms": stats_ms(woke),
+        "poll_ms": stats_ms([x[0] for x in stages]),
+        "schedule_ms": stats_ms([x[1] for x in stages]),
+        "advance_ms": stats_ms([x[2] for x in stages]),
         "frames_planned": int(np.sum(planned)),
         "frame_work_unplanned_ms": stats_ms((ready_at - poll_at)[~np.asarray(planned, dtype=bool)]),
         "send_to_stamp_ms": stats_ms(start + stamp - sent),
@@ -670,6 +681,10 @@ def latency_lines(run: dict[str, Any]) -> list[str]:
         _stat_row(
             f"  without the {run['frames_planned']} that replanned", run["frame_work_unplanned_ms"]
         ),
+        _stat_row("  poll (RtMidi queue drained)", run["poll_ms"]),
+        _stat_row("  conductor feed + due, schedule", run["schedule_ms"]),
+        _stat_row("  Director.advance", run["advance_ms"]),
+        _stat_row("frame woke after its time (sleep)", run["woke_late_ms"]),
         _stat_row("send -> next frame ready (raw)", run["send_to_frame_ms"]),
         _stat_row(f"send -> shown ({run['effect']})", run["send_to_shown_ms"]),
         _stat_row(f"  of them started at once ({run['at_once']})", run["send_to_shown_at_once_ms"]),

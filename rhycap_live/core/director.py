@@ -434,10 +434,11 @@ class Director:
         # one batch for the whole troupe: a Python loop per lion here was most of the cost of
         # a frame in which many lions start an action at once
         timeline.set_rows(rows, key_times(phases, t, lengths, timings), keys)
-        splits = t + anticipation_seconds(lengths, timings)
+        splits = (t + anticipation_seconds(lengths, timings)).tolist()
         records = []
-        for i, (row, cmd) in enumerate(zip(rows.tolist(), cmds, strict=True)):
-            length = float(lengths[i])
+        for row, cmd, length, split, ex in zip(
+            rows.tolist(), cmds, lengths.tolist(), splits, e.tolist(), strict=True
+        ):
             self._busy[(cmd.lion, kind)] = t + length
             records.append(
                 ActionRecord(
@@ -445,9 +446,9 @@ class Director:
                     kind=kind,
                     code=cmd.code.text,
                     t_start=t,
-                    t_split=float(splits[i]),
+                    t_split=split,
                     t_end=t + length,
-                    ex=float(e[i]),
+                    ex=ex,
                     timing=cmd.timing,
                     tempo_bpm=cmd.tempo_bpm,
                     posers=posers,

@@ -7,6 +7,7 @@ tempo is applied (see ``core.rhythm``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:
@@ -37,8 +38,8 @@ class ActionCode:
     ex_digit: int
     duration: int
 
-    @property
-    def text(self) -> str:
+    @cached_property
+    def text(self) -> str:  # (cached: a troupe's every action record names its code)
         return f"{self.form}{self.side}{self.ex_digit}{self.duration}"
 
     @property
