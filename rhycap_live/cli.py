@@ -289,7 +289,11 @@ def build_parser() -> argparse.ArgumentParser:
     )  # fmt: skip
 
     bench = sub.add_parser("bench", help="benchmarks: engine throughput, IK beside ikpy")
-    bench.add_argument("rest", nargs=argparse.REMAINDER, help="[engine] [--quick] [--json FILE]")
+    bench.add_argument(
+        "rest",
+        nargs=argparse.REMAINDER,
+        help="[engine|ik|planner|live|render|targets] [--quick] [--json FILE]",
+    )
     return parser
 
 
