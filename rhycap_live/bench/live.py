@@ -3,10 +3,11 @@ virtual MIDI port, to the first frame that shows them, and how many are lost.
 
 It needs a running MIDI server (JACK, else the first MIDI API that works), which is why
 ``bench all`` leaves it out (``bench targets`` starts a JACK dummy server itself when none
-runs). A python-rtmidi ``MidiOut`` sender in its own thread plays kick note-ons (note 36)
-into a virtual port, recording :func:`time.monotonic` at each send; the send index is carried
-in the channel and velocity, so every message received is matched to its send and every
-missing one counted.
+runs). A python-rtmidi ``MidiOut`` sender in a process of its own
+(:mod:`rhycap_live.bench.sender`: a kit is another device, and a sender thread would wait for
+the GIL the frame loop holds) plays kick note-ons (note 36) into a virtual port, recording
+:func:`time.monotonic` at each send; the send index is carried in the channel and velocity,
+so every message received is matched to its send and every missing one counted.
 
 - **latency** (:func:`bench_latency`), at 60 and at 120 fps: our
   :class:`~rhycap_live.live.ports.PortInput` (RtMidi's own C++ queue, drained every frame)
