@@ -1,25 +1,20 @@
-"""Wiring: run the director from a source (play scripts for now) into sinks (trace, BVH, glTF).
+"""Wiring: every way in (play scripts, a recorded file; live ports in ``live/show.py``)
+builds one ``run.loop.Run``: a source, the director, a clock and the sinks (trace, BVH, glTF,
+the window or an offline render), and runs its frame loop.
 
 Headless runs advance the director at a fixed step as fast as the CPU allows; frame ``k``
-is at ``t = k / fps``.
+is at ``t = k / fps``. In the window the run follows the wall clock.
 """
 
 from __future__ import annotations
 
-import contextlib
-import itertools
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Protocol
 
-import numpy as np
-from numpy.typing import NDArray
-
 from .core.body import adult
 from .core.commands import (
-    Command,
     GoalCommand,
     PlaySettings,
     beats_to_seconds,
@@ -32,10 +27,15 @@ from .core.navigation import Navigator
 from .core.planner import Planner
 from .core.script import Play
 from .core.stage import Stage
-from .formats import bundled, bvh, gltf, trace
+from .formats import bundled, trace
 from .formats.errors import UserInputError
 from .formats.play import load_play
 from .formats.smf import Recording
+from .run.clock import Clock
+from .run.loop import Run, RunSummary, run_frames
+from .run.profile import Profile
+from .run.sinks import SinkFactory, TraceSink, export_sinks
+from .run.source import FileEvents, Source, conductor_for
 
 
 @dataclass(frozen=True)
@@ -53,28 +53,8 @@ class RunOptions:
     #: In a window without ``--seconds``: go on after the end until the window is closed
     #: (the lion idles and the keys still drive it).
     until_closed: bool = False
-
-
-@dataclass
-class RunSummary:
-    """What a run produced, for the CLI to report."""
-
-    frames: int = 0
-    seconds: float = 0.0
-    actions: int = 0
-    clamped_frames: int = 0
-    hits: int = 0
-    refusals: list[str] = field(default_factory=list)
-    #: What the conductor told (a tap the file's tempo map overrides, a missing phrase).
-    messages: list[str] = field(default_factory=list)
-    trace: Path | None = None
-    bvh: list[Path] = field(default_factory=list)
-    glb: list[Path] = field(default_factory=list)
-
-
-def frame_count(seconds: float, fps: float) -> int:
-    """Frames of a run of ``seconds`` at ``fps``, both ends included (``t = 0 .. seconds``)."""
-    return math.floor(seconds * fps + 1e-9) + 1
+    #: ``--profile``: time each stage of the frame loop and report it at the end.
+    profile: bool = False
 
 
 def load_plays(paths: list[Path]) -> list[Play]:
@@ -125,9 +105,6 @@ def grid_beat_time(conductor: Conductor) -> Callable[[float], float]:
     return lambda beat: conductor.free.line_time(round(4 * beat))
 
 
-#: Something that, before the frame at ``t``, hands over hits to trace and commands to run.
-Feeder = Callable[[float], tuple[list[HitRecord], list[Command]]]
-
 #: The floor drawn under a run without a stage: 30 m x 30 m around the origin.
 SHOW_FLOOR = Stage(bounds=(-15.0, -15.0, 15.0, 15.0), cell=0.1)
 
@@ -146,8 +123,8 @@ class Show:
         fps: the simulation's frames per second.
         ports: each MIDI port's ``(name, state)`` (live only).
         settings: the run's tempo, exaggeration and timing overrides.
-        clock: the run's wall clock in seconds (live: the ports' clock); None lets a
-            windowed view start its own at the first frame.
+        clock: the run's wall clock (live: the one the ports stamp on); None lets a
+            windowed view bring its own, started with the first frame.
     """
 
     director: Director
@@ -159,18 +136,14 @@ class Show:
     fps: float = 60.0
     ports: Callable[[], list[tuple[str, str]]] = list
     settings: PlaySettings = field(default_factory=PlaySettings)
-    clock: Callable[[], float] | None = None
+    clock: Clock | None = None
 
 
 class View(Protocol):
-    """A window or an offline render: it watches every frame and may pace the run."""
+    """A window or an offline render: a sink that watches every frame (the window also
+    draws: ``run.sinks.Display``)."""
 
     def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None: ...
-
-    def pace(self, t: float) -> bool:
-        """Called before the frame at ``t``: wait for it if the view runs on the wall clock
-        (pumping its events meanwhile); False stops the run."""
-        ...
 
     def close(self, failed: bool) -> None:
         """The run is over (``failed``: it stopped on an error; drop unfinished files)."""
@@ -179,6 +152,36 @@ class View(Protocol):
 
 #: Makes the view of a run once its director, stage and conductor exist.
 ViewFactory = Callable[[Show], View]
+
+
+def assemble(
+    show: Show,
+    source: Source,
+    options: RunOptions,
+    header: dict[str, Any],
+    view: ViewFactory | None,
+    sinks: Sequence[SinkFactory] = (),
+    stage: Stage | None = None,
+    seconds: float | None = None,
+) -> Run:
+    """The run of ``show`` from ``source``: the view first (the slowest to open), then
+    ``sinks`` (a live show's recorder, drums out, reports), the trace and the exports.
+    ``stage`` is the one the trace names (None: a run without a stage); the run lasts
+    ``seconds`` (None: until stopped)."""
+    director = show.director
+    summary = RunSummary(trace=options.trace, profile=Profile() if options.profile else None)
+    made: list[SinkFactory] = []
+    if view is not None:
+        made.append(lambda: view(show))
+    made += sinks
+    if options.trace is not None:
+        path = options.trace
+        header = {**header, "tail_distance": director.tail_distance}
+        if stage is not None:
+            header["stage"] = trace.stage_header(stage, director.body.radius)
+        made.append(lambda: TraceSink(path, options.fps, director, header))
+    made += export_sinks(options.exports, director, options.fps, summary.glb, summary.bvh)
+    return Run(director, source, options.fps, seconds, made, show.clock, summary=summary)
 
 
 def run_plays(
@@ -198,15 +201,8 @@ def run_plays(
     seconds = total if options.seconds is None else options.seconds
     run_for = None if options.until_closed and options.seconds is None else seconds
     header: dict[str, Any] = {"plays": [_play_header(p) for p in plays]}
-    if view is None:
-        return run_frames(director, stage, run_for, options, header, None)
     bpm = options.settings.tempo_bpm or (plays[0].tempo_bpm if plays else 100.0)
-    conductor = Conductor(Mapping("keyboard"), director.lions, bpm, "play")
-    conductor.busy = director.busy_until
-
-    def feed(t: float) -> tuple[list[HitRecord], list[Command]]:
-        return [], conductor.due(t)
-
+    conductor = conductor_for(director, Mapping("keyboard"), bpm, "play")
     show = Show(
         director,
         stage or SHOW_FLOOR,
@@ -217,7 +213,8 @@ def run_plays(
         options.fps,
         settings=options.settings,
     )
-    return run_frames(director, stage, run_for, options, header, feed, view=view(show))
+    run = assemble(show, Source(conductor), options, header, view, stage=stage, seconds=run_for)
+    return run_frames(run)
 
 
 def replay(
@@ -228,24 +225,10 @@ def replay(
     stage = resolve_stage(options, []) or OPEN_STAGE
     director = build_director(stage)
     first_bpm = options.settings.tempo_bpm or recording.tempos[0][1]
-    conductor = Conductor(mapping, director.lions, first_bpm, "file", load_phrases(mapping))
-    conductor.busy = director.busy_until
+    conductor = conductor_for(director, mapping, first_bpm, "file", load_phrases(mapping))
     if options.settings.tempo_bpm is None:  # else --tempo: a free grid that taps move
         conductor.follow_tempo_map(recording.tempos, "file")
     director.schedule(goal_commands(stage, grid_beat_time(conductor)))  # the file's beats
-    events = recording.events
-    cursor = 0
-
-    def feed(t: float) -> tuple[list[HitRecord], list[Command]]:
-        nonlocal cursor
-        hits = []
-        while cursor < len(events) and events[cursor].t <= t:
-            hit = conductor.feed(events[cursor])
-            cursor += 1
-            if hit is not None:
-                hits.append(hit)
-        return hits, conductor.due(t)
-
     # a bar after the last event, so the last actions finish; at least a frame, so the
     # last event comes before a frame however fast the file's tempo
     tail = max(16 * 60.0 / (4.0 * conductor.bpm(recording.length)), 1.0 / options.fps)
@@ -255,22 +238,21 @@ def replay(
         "recording": {"source": recording.source, "length": round(recording.length, 6)},
         "mapping": {"name": mapping.name, "source": mapping.source},
     }
-    shown = None
-    if view is not None:
-        shown = view(
-            Show(
-                director,
-                stage,
-                conductor,
-                [],
-                recording,
-                seconds,
-                options.fps,
-                ports=lambda: [(Path(recording.source).name, "replaying")],
-                settings=options.settings,
-            )
-        )
-    summary = run_frames(director, stage, run_for, options, header, feed, view=shown)
+    show = Show(
+        director,
+        stage,
+        conductor,
+        [],
+        recording,
+        seconds,
+        options.fps,
+        ports=lambda: [(Path(recording.source).name, "replaying")],
+        settings=options.settings,
+    )
+    source = Source(conductor, FileEvents(recording))
+    summary = run_frames(
+        assemble(show, source, options, header, view, stage=stage, seconds=run_for)
+    )
     summary.messages = list(conductor.messages)
     return summary
 
@@ -292,110 +274,3 @@ def load_phrases(mapping: Mapping) -> dict[str, Play | str]:
 
 def _play_header(p: Play) -> dict[str, Any]:
     return {"title": p.title, "source": p.source, "tempo_bpm": p.tempo_bpm, "columns": p.columns}
-
-
-class Exports:
-    """The run's ``--export`` files: each format's frames are collected once however many
-    files ask for it (``observe`` each frame), and every file is written at the end."""
-
-    def __init__(self, paths: Sequence[Path], director: Director, fps: float) -> None:
-        self.director = director
-        self.fps = fps
-        self.glb = [p for p in paths if p.suffix.lower() == ".glb"]
-        self.bvh = [p for p in paths if p.suffix.lower() != ".glb"]
-        self.recorder = gltf.GltfRecorder(director.dancers) if self.glb else None
-        self.roots: list[NDArray[np.float64]] = []
-        self.locals: list[NDArray[np.float64]] = []
-
-    def observe(self, frame: Frame) -> None:
-        if self.recorder is not None:
-            self.recorder.add(frame.t, frame.poses)
-        if self.bvh:
-            self.roots.append(frame.poses.root)
-            self.locals.append(frame.poses.local)
-
-    def write(self, summary: RunSummary) -> None:
-        """Write every file (none when no frame ran) and list them in ``summary``."""
-        director = self.director
-        if self.recorder is not None and len(self.recorder):
-            animation = self.recorder.animation()
-            for path in self.glb:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                gltf.write_glb(path, director.body, director.dancers, animation)
-                summary.glb.append(path)
-        if self.roots:
-            root, local = np.stack(self.roots), np.stack(self.locals)
-            dancers = [(d.lion, d.role) for d in director.dancers]
-            for stem in self.bvh:
-                paths = bvh.bvh_paths(stem, dancers)
-                for d, path in zip(director.dancers, paths, strict=True):
-                    path.parent.mkdir(parents=True, exist_ok=True)
-                    bvh.write_bvh(path, director.body, root[:, d.id], local[:, d.id], self.fps)
-                summary.bvh += paths
-
-
-def run_frames(
-    director: Director,
-    stage: Stage | None,
-    seconds: float | None,
-    options: RunOptions,
-    header: dict[str, Any],
-    feed: Feeder | None,
-    pace: Callable[[float], bool] | None = None,
-    view: View | None = None,
-) -> RunSummary:
-    """Advance ``director`` frame by frame at ``options.fps`` for ``seconds`` (None: until
-    ``pace`` says stop), feeding it from ``feed`` first if given, writing the trace as it
-    goes and the export at the end. ``pace(t)`` (live) waits for the wall clock to reach
-    ``t`` and returns False to stop; without it frames run as fast as the CPU allows. A
-    ``view`` watches every frame (and, without a ``pace``, paces the run); it is closed at
-    the end."""
-    if view is not None and pace is None:
-        pace = view.pace
-    frames = None if seconds is None else frame_count(seconds, options.fps)
-    summary = RunSummary()
-    exports = Exports(options.exports, director, options.fps)
-    header = {**header, "tail_distance": director.tail_distance}
-    if stage is not None:
-        header["stage"] = trace.stage_header(stage, director.body.radius)
-    with contextlib.ExitStack() as stack:
-        if view is not None:
-            closing = view
-            stack.push(lambda kind, *_: closing.close(kind is not None))
-        writer = None
-        if options.trace is not None:
-            writer = stack.enter_context(trace.TraceWriter(options.trace))
-            writer.write(trace.header_line(options.fps, director.dancers, header))
-        for k in itertools.count():
-            if frames is not None and k >= frames:
-                break
-            t = k / options.fps
-            if pace is not None and not pace(t):
-                break
-            hits: list[HitRecord] = []
-            if feed is not None:
-                hits, commands = feed(t)
-                director.schedule(commands)
-            frame = director.advance(t)
-            if view is not None:
-                view.observe(frame, hits)
-            summary.frames += 1
-            summary.seconds = t
-            summary.actions += len(frame.actions)
-            summary.hits += len(hits)
-            summary.refusals += [
-                f"t={p.t:.2f}s lion {p.lion}: {p.reason}" for p in frame.plans if p.path is None
-            ]
-            summary.clamped_frames += int(frame.poses.clamped.any())
-            if writer is not None:
-                for hit in hits:
-                    writer.write(trace.hit_line(hit))
-                for plan in frame.plans:
-                    writer.write(trace.plan_line(plan))
-                for action in frame.actions:
-                    writer.write(trace.action_line(action))
-                writer.write(trace.frame_line(frame.t, frame.poses.positions, frame.facing))
-            exports.observe(frame)
-    summary.trace = options.trace
-    exports.write(summary)
-    return summary

@@ -137,6 +137,12 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--trace", type=Path, metavar="FILE.jsonl", help="write the motion trace")
     p.add_argument(
+        "--profile",
+        action="store_true",
+        help="at the end, print where a frame's time went: each stage of the frame loop "
+        "(poll/feed, schedule, advance, each output, draw), p50/p99/max in ms",
+    )
+    p.add_argument(
         "--export",
         type=Path,
         action="append",
@@ -336,6 +342,7 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         stage=None if args.stage is None else load_stage(resolve(STAGE, args.stage)),
         goal=args.goal,
         until_closed=ViewRequest.of(args).window,
+        profile=args.profile,
     )
 
 
@@ -438,6 +445,8 @@ def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[n
         print(f"frames: {view.frames}/frame_*.png")
     if view is not None and view.video is not None:
         print(f"video: {view.video}")
+    if summary.profile is not None:
+        print("\n".join(summary.profile.lines()))
 
 
 def cmd_play(args: argparse.Namespace) -> int:

@@ -1,17 +1,18 @@
 """The live show, headless: MIDI ports in, the director on the wall clock, the trace out.
 
-The same frame loop as a replay (``app.run_frames``); only the clock differs: each frame
-waits for the wall clock, the ports are drained (every message keeps its arrival time), the
-conductor maps and quantises, the director advances. It runs until ``--seconds`` or
-SIGINT/SIGTERM and then closes its ports and files cleanly. Port trouble (a pulled cable, a
-lost clock, a missing phrase) is reported on stderr and the lion keeps dancing.
+The same run assembly and frame loop as a replay (``run.loop``); only the source (the ports,
+drained each frame: every message keeps its arrival time) and the clock (the wall clock)
+differ; the recorder, drums out and the terminal report are sinks beside the trace. It runs
+until ``--seconds`` or SIGINT/SIGTERM and then closes its ports and files cleanly. Port
+trouble (a pulled cable, a lost clock, a missing phrase) is reported on stderr and the lion
+keeps dancing.
 """
 
 from __future__ import annotations
 
+import contextlib
 import signal
-import sys
-import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
@@ -20,25 +21,25 @@ from typing import Any
 from ..app import (
     OPEN_STAGE,
     RunOptions,
-    RunSummary,
     Show,
     ViewFactory,
+    assemble,
     build_director,
     goal_commands,
     grid_beat_time,
     load_phrases,
     resolve_stage,
 )
-from ..app import run_frames as _run_frames
-from ..core.commands import Command, PlaySettings
-from ..core.conductor import Conductor, HitRecord
-from ..core.events import MidiEvent
+from ..core.commands import PlaySettings
 from ..core.mapping import Mapping
 from ..core.play_cursor import PlayCursor
 from ..core.script import Play
-from .drums_out import DrumsOut
+from ..run.clock import WallClock
+from ..run.loop import RunSummary, run_frames
+from ..run.sinks import SinkFactory
+from ..run.source import EventSource, PortEvents, Source, conductor_for
 from .ports import PortInput, pick_api
-from .recorder import Recorder
+from .sinks import DrumsOutSink, RecorderSink, TerminalReport
 
 
 @dataclass(frozen=True)
@@ -53,11 +54,14 @@ class LiveOptions:
 
 
 class _Stop:
-    """Set by SIGINT/SIGTERM; the loop finishes its frame and returns."""
+    """Set by SIGINT/SIGTERM; the loop finishes its pass and returns."""
 
     def __init__(self) -> None:
-        self.requested = False
+        self.stopped = False
         self._old: dict[int, Any] = {}
+
+    def requested(self) -> bool:
+        return self.stopped
 
     def __enter__(self) -> _Stop:
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -65,11 +69,31 @@ class _Stop:
         return self
 
     def _handle(self, signum: int, frame: FrameType | None) -> None:
-        self.requested = True
+        self.stopped = True
 
     def __exit__(self, *exc: object) -> None:
         for sig, old in self._old.items():
             signal.signal(sig, old)
+
+
+#: Opens the show's input ports on the run's clock (the real ones: ``open_ports``).
+PortOpener = Callable[[contextlib.ExitStack, WallClock], list[EventSource]]
+
+
+def open_ports(live: LiveOptions) -> PortOpener:
+    """The ``--port`` and ``--virtual`` inputs of ``live`` on its MIDI API, each closed by
+    the stack (also when a later one fails to open)."""
+    _, api = pick_api(live.midi_api)
+
+    def opener(stack: contextlib.ExitStack, clock: WallClock) -> list[EventSource]:
+        ports: list[EventSource] = []
+        for name, virtual in [(n, False) for n in live.ports] + [(n, True) for n in live.virtual]:
+            port = PortInput(api, name, clock, virtual=virtual)
+            stack.callback(port.close)
+            ports.append(port)
+        return ports
+
+    return opener
 
 
 def run_live(
@@ -78,67 +102,39 @@ def run_live(
     options: RunOptions,
     live: LiveOptions,
     view: ViewFactory | None = None,
+    ports: PortOpener | None = None,
+    clock: WallClock | None = None,
 ) -> RunSummary:
     """Run the show until ``options.seconds``, a signal or the window's closing; returns
-    what it did. With a ``view`` (the window) port trouble is shown on screen too."""
-    _, api = pick_api(live.midi_api)
-    start = time.monotonic()
-
-    def now() -> float:
-        return time.monotonic() - start
-
-    inputs = [PortInput(api, name, now) for name in live.ports]
-    inputs += [PortInput(api, name, now, virtual=True) for name in live.virtual]
+    what it did. With a ``view`` (the window) port trouble is shown on screen too.
+    ``ports`` opens the inputs (default: ``live``'s real ports; tests pass fakes) and
+    ``clock`` is the show's wall clock (default: ``time.monotonic`` from now)."""
+    clock = clock if clock is not None else WallClock(started=True)
+    clock.start()
+    opener = ports if ports is not None else open_ports(live)
     plays = [play] if play is not None else []
     stage = resolve_stage(options, plays) or OPEN_STAGE
     director = build_director(stage)
-    bpm, source = _tempo(play, options.settings)
-    conductor = Conductor(mapping, director.lions, bpm, source, load_phrases(mapping))
-    conductor.busy = director.busy_until
+    bpm, tempo_source = _tempo(play, options.settings)
+    conductor = conductor_for(director, mapping, bpm, tempo_source, load_phrases(mapping))
     # the stage's goal keys on the beats of the starting tempo (a clock may drift from them)
     director.schedule(goal_commands(stage, grid_beat_time(conductor)))
     cursor = PlayCursor(play, director.lions, options.settings) if play is not None else None
-    recorder = Recorder(live.record, bpm) if live.record is not None else None
-    drums = DrumsOut(api, live.drums_out) if live.drums_out is not None else None
-    shown: dict[str, str] = {}
-    reported: list[str] = []  # the conductor's messages printed so far
-
-    def report(key: str, text: str) -> None:
-        if shown.get(key) != text:
-            shown[key] = text
-            print(f"rhycap-live: {text}", file=sys.stderr, flush=True)
-
-    def feed(t: float) -> tuple[list[HitRecord], list[Command]]:
-        events: list[MidiEvent] = []
-        for port in inputs:
-            events += port.poll()
-            report(f"port {port.name}", f"port {port.status.name}: {port.status.state}")
-        events.sort(key=lambda e: e.t)
-        hits = [h for h in (conductor.feed(e) for e in events) if h is not None]
-        if recorder is not None:
-            for event in events:
-                recorder.record(event)
-            recorder.tempo(conductor.tempo_since(t), conductor.bpm(t))  # a tap's own time
-            recorder.tick(now())
-        report(
-            "tempo",
-            f"tempo {conductor.bpm(t):.0f} BPM ({conductor.tempo_source}), "
-            f"clock {conductor.clock.status(t)}",
-        )
-        for message in conductor.messages[len(reported) :]:
-            report(f"msg {message}", message)
-            reported.append(message)
-        commands = conductor.due(t)
-        if cursor is not None:
-            commands += cursor.due(conductor.grid, t)
-            if drums is not None:
-                notes, channel = mapping.drums_out, mapping.drums_out_channel
-                drums.add(cursor.sounds(conductor.grid, t, notes, channel))
-                drums.send_due(now())
-        return hits, commands
-
-    shown_view = None
-    if view is not None:
+    header = {
+        "live": {"ports": list(live.ports), "virtual": list(live.virtual)},
+        "mapping": {"name": mapping.name, "source": mapping.source},
+    }
+    with contextlib.ExitStack() as stack:
+        inputs = opener(stack, clock)
+        source = Source(conductor, PortEvents(inputs), cursor)
+        sinks: list[SinkFactory] = []
+        if live.record is not None:
+            record = live.record
+            sinks.append(lambda: RecorderSink(record, bpm, source, clock))
+        if live.drums_out is not None:
+            drums, api = live.drums_out, pick_api(live.midi_api)[1]
+            sinks.append(lambda: DrumsOutSink(api, drums, cursor, conductor, mapping, clock))
+        sinks.append(lambda: TerminalReport(inputs, conductor))
         show = Show(
             director,
             stage,
@@ -147,39 +143,13 @@ def run_live(
             None,
             options.seconds,
             options.fps,
-            ports=lambda: [(p.name, p.status.state) for p in inputs],
+            ports=lambda: [(p.status.name, p.status.state) for p in inputs],
             settings=options.settings,
-            clock=now,
+            clock=clock,
         )
-        shown_view = view(show)
-
-    with _Stop() as stop:
-
-        def pace(t: float) -> bool:
-            if stop.requested:
-                return False
-            if shown_view is not None:
-                return shown_view.pace(t) and not stop.requested
-            wait = t - now()
-            if wait > 0:
-                time.sleep(wait)
-            return not stop.requested
-
-        header = {
-            "live": {"ports": list(live.ports), "virtual": list(live.virtual)},
-            "mapping": {"name": mapping.name, "source": mapping.source},
-        }
-        try:
-            return _run_frames(
-                director, stage, options.seconds, options, header, feed, pace, shown_view
-            )
-        finally:
-            for port in inputs:
-                port.close()
-            if recorder is not None:
-                recorder.close()
-            if drums is not None:
-                drums.close()
+        run = assemble(show, source, options, header, view, sinks, stage, options.seconds)
+        run.stop = stack.enter_context(_Stop()).requested
+        return run_frames(run)
 
 
 def _tempo(play: Play | None, settings: PlaySettings) -> tuple[float, str]:

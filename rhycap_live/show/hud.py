@@ -1,7 +1,9 @@
 """The HUD a drummer reads at a glance, drawn over the scene with pyglet text and shapes.
 
 Top left: tempo and what sets it (clock, tap, play, fixed, file), ``bar:beat:sixteenth``,
-the clock's state. Top right: each MIDI port's state. Left: each lion's stance and gesture.
+the clock's state, and in the window the draw rate (red, with a note, under 30 draws a
+second: the display is slow and draws are dropped; the show itself keeps time). Top right:
+each MIDI port's state. Left: each lion's stance and gesture.
 Bottom: the lane, sixteenth columns scrolling right to left past the beat line: hits where
 they fell against the grid (mapped ones bright, unmapped ones grey), the stance and gesture
 actions they scheduled and the commands queued ahead (a play's tracks). Bottom right: the
@@ -35,6 +37,8 @@ ROW_COLOURS = {
     "ahead": (120, 150, 220, 160),
 }
 ROWS = ("hit", "stance", "gesture", "ahead")
+#: Under this many draws a second the draw rate is shown as slow.
+SLOW_FPS = 30.0
 
 HELP = """\
 Keys (they drive the selected lion, through the same conductor as the drum pads)
@@ -72,6 +76,15 @@ def _rgba(colour: tuple[int, int, int, int]) -> tuple[float, float, float, float
     return (r**2.2, g**2.2, b**2.2, a)
 
 
+def draw_rate_text(fps: float | None) -> str:
+    """What the HUD says of the window's draw rate (draws a second; None: nothing)."""
+    if fps is None:
+        return ""
+    if fps < SLOW_FPS:
+        return f"draw {fps:.0f} fps: slow display, draws dropped (the show keeps time)"
+    return f"draw {fps:.0f} fps"
+
+
 def _set(label: Label, text: str) -> None:
     """Change a label's text only when it changed (each change lays the text out anew)."""
     if label.text != text:
@@ -99,6 +112,9 @@ class Hud:
             "", font_name=FONT, font_size=16, weight="bold", color=WHITE, batch=b, group=g
         )
         self.where = Label("", font_name=FONT, font_size=12, color=GOLD, batch=b, group=g)
+        #: Draws a second of the window (set by it before each draw; None: not shown).
+        self.draw_rate: float | None = None
+        self.rate = Label("", font_name=FONT, font_size=10, color=DIM, batch=b, group=g)
         self.ports = Label(
             "",
             font_name=FONT,
@@ -191,6 +207,7 @@ class Hud:
         pad = 12
         self.tempo.position = (pad, height - 28, 0)
         self.where.position = (pad, height - 50, 0)
+        self.rate.position = (pad + 330, height - 28, 0)
         self.ports.position = (width - pad, height - 22, 0)
         self.names.position = (pad, height - 76, 0)
         self.messages.position = (width / 2, height - 30, 0)
@@ -226,6 +243,10 @@ class Hud:
         status = w.status()
         _set(self.tempo, f"{status.tempo_bpm:5.1f} BPM  ({status.tempo_source})")
         _set(self.where, f"{status.position}   clock: {status.clock}")
+        _set(self.rate, draw_rate_text(self.draw_rate))
+        colour = RED if self.draw_rate is not None and self.draw_rate < SLOW_FPS else DIM
+        if tuple(self.rate.color) != colour:
+            self.rate.color = colour
         ports = "\n".join(f"{name}: {state}" for name, state in status.ports)
         _set(self.ports, ports or "no MIDI ports")
         lions = w.director.lions

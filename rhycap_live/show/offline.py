@@ -14,9 +14,10 @@ import pyglet
 from numpy.typing import NDArray
 from PIL import Image
 
-from ..app import Show, frame_count
+from ..app import Show
 from ..core.conductor import HitRecord
 from ..core.director import Frame
+from ..run.loop import frame_count
 from .audio import RATE, sounds_of
 from .gl_objects import OffscreenTarget
 from .progress import Progress
@@ -73,8 +74,7 @@ class OfflineView:
         self.progress = Progress(total, "rendering") if progress else None
         self.count = 0
 
-    def pace(self, t: float) -> bool:
-        return True  # offline: no wall clock
+    name = "offline"
 
     def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         self.watch.observe(frame, hits)

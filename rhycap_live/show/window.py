@@ -1,16 +1,21 @@
 """The show's window: the director's frames drawn at the display rate while the run goes at
-its fixed step; keys and clicks are commands through the run's conductor (source ``key``).
+its fixed step on the wall clock; keys and clicks are commands through the run's conductor
+(source ``key``).
 
-The window only watches the run (``observe``) and paces it on the wall clock (``pace``);
-the same run with and without it gives the same trace unless someone presses a key. The
-clock and the sleep are injectable, so tests step them by hand in headless mode.
+The window is a sink of the run (``observe`` each frame) and its display: the frame loop
+pumps its events (``pump``) and, once it has caught up with the wall clock, lets it draw the
+newest frame (``present``), at most once a display period. A slow draw drops draws, never
+simulation frames; the HUD shows the draw rate. The same run with and without the window
+gives the same trace unless someone presses a key. The window brings the run's wall clock
+(a live show passes its own); it is injectable, so tests step it by hand in headless mode.
 """
 
 from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable, Sequence
+from collections import deque
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +28,7 @@ from ..core.commands import GoalCommand
 from ..core.conductor import HitRecord
 from ..core.director import Frame
 from ..core.mapping import Binding, parse_command
+from ..run.clock import Clock, WallClock
 from .audio import WindowAudio, sounds_of
 from .gl_objects import OffscreenTarget
 from .stage_view import StageView
@@ -51,6 +57,8 @@ CLICK_PIXELS = 4
 #: How often the window draws, frames per second (the display's rate on a real screen:
 #: pyglet waits for vsync on flip; this caps a headless window).
 DRAW_RATE = 60.0
+#: The draw rate is counted over this many seconds of wall time.
+RATE_SECONDS = 1.0
 
 
 def key_bindings() -> dict[int, Binding]:
@@ -69,8 +77,8 @@ class ShowWindow:
         show: the run to watch and steer.
         size: the window's size in pixels.
         fullscreen: open full screen.
-        clock: seconds of wall time (default ``time.monotonic``; a live run passes its own).
-        sleep: waits that many seconds (default ``time.sleep``).
+        clock: the run's wall clock (default: the show's, else a new ``WallClock`` that the
+            run starts with its first frame).
         visible: show the window (False: a hidden one, for headless tests).
         draw_rate: at most this many drawn frames a second of wall time.
     """
@@ -80,16 +88,13 @@ class ShowWindow:
         show: Show,
         size: tuple[int, int] = (1280, 720),
         fullscreen: bool = False,
-        clock: Callable[[], float] | None = None,
-        sleep: Callable[[float], None] = time.sleep,
+        clock: Clock | None = None,
         visible: bool = True,
         draw_rate: float = DRAW_RATE,
     ) -> None:
         self.show = show
         self.draw_period = 1.0 / draw_rate
-        self.clock = clock or show.clock or time.monotonic
-        self._sleep = sleep
-        self._start: float | None = None if show.clock is None else 0.0
+        self.clock: Clock = clock or show.clock or WallClock()
         options = {"resizable": True, "fullscreen": fullscreen, "visible": visible}
         try:
             config = gl.Config(  # type: ignore[abstract]
@@ -111,6 +116,11 @@ class ShowWindow:
         self.closed = False
         self._deleted = False
         self._last_draw = -math.inf
+        #: Wall times of the recent draws (the draw rate) and what each took, ms.
+        self.draws: deque[float] = deque(maxlen=round(4 * draw_rate * RATE_SECONDS) + 1)
+        self.draw_ms: deque[float] = deque(maxlen=1024)
+        #: The time of the frame last drawn, seconds (None before the first draw).
+        self.drawn_t: float | None = None
         self._press: tuple[float, float] | None = None
         self._dragged = False
         self.window.push_handlers(self)
@@ -119,33 +129,41 @@ class ShowWindow:
 
     # -- the run's side ------------------------------------------------------------------
 
+    name = "window"
+
     def now(self) -> float:
         """Run time, seconds (the wall clock since the first frame)."""
-        if self._start is None:
-            return 0.0
-        return self.clock() - self._start
+        return self.clock.now()
 
     def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         self.watch.observe(frame, hits)
         self.audio.play_until(frame.t)
 
-    def pace(self, t: float) -> bool:
-        """Wait for the wall clock to reach ``t`` while handling events and drawing at the
-        display rate; False once the window is closed."""
-        if self._start is None:
-            self._start = self.clock() - t
-        while True:
-            self.window.dispatch_events()
-            if self.closed:
-                return False
-            now = self.now()
-            if now - self._last_draw >= self.draw_period and self.watch.frame is not None:
-                self.draw()
-                self._last_draw = now
-            if now >= t:
-                return True
-            next_draw = self._last_draw + self.draw_period
-            self._sleep(max(0.0, min(t, next_draw) - now))
+    def pump(self) -> bool:
+        """Handle the window's events; False once it is closed (or Esc)."""
+        self.window.dispatch_events()
+        return not self.closed
+
+    def present(self, now: float) -> bool:
+        """Draw the newest frame if a display period has passed since the last draw (at
+        ``now`` seconds of run time); True if it drew."""
+        if self.watch.frame is None or now - self._last_draw < self.draw_period:
+            return False
+        self._last_draw = now
+        self.draws.append(now)
+        self.view.hud.draw_rate = self.draw_rate(now)
+        t0 = time.perf_counter()
+        self.draw()
+        self.draw_ms.append(1e3 * (time.perf_counter() - t0))
+        self.drawn_t = self.watch.frame.t
+        return True
+
+    def draw_rate(self, now: float) -> float | None:
+        """Draws a second over the last ``RATE_SECONDS`` of wall time (None until a second
+        has passed since the first draw)."""
+        if not self.draws or now - self.draws[0] < RATE_SECONDS:
+            return None
+        return sum(1 for t in self.draws if now - t < RATE_SECONDS) / RATE_SECONDS
 
     def draw(self) -> None:
         """Draw the latest frame into the window and show it."""
@@ -187,7 +205,7 @@ class ShowWindow:
         return True
 
     def on_draw(self) -> bool:
-        return True  # drawing happens in pace, at the display rate
+        return True  # drawing happens in present, at the display rate
 
     def on_key_press(self, symbol: int, modifiers: int) -> bool:
         conductor = self.show.conductor

@@ -18,6 +18,7 @@ from rhycap_live.core.conductor import HitRecord
 from rhycap_live.core.director import Frame
 from rhycap_live.formats.play import load_play
 from rhycap_live.formats.stage import load_stage
+from rhycap_live.run.clock import WallClock
 
 pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("headless_gl")]
 
@@ -69,8 +70,9 @@ def run_window(
                 pending.pop(0)[1](self)
 
     def factory(show: Show) -> Scripted:
-        clock = ManualClock()
-        window = Scripted(show, size, clock=clock, sleep=clock.sleep, visible=False, draw_rate=8.0)
+        manual = ManualClock()
+        clock = WallClock(manual, manual.sleep)
+        window = Scripted(show, size, clock=clock, visible=False, draw_rate=8.0)
         windows.append(window)
         return window
 

@@ -1,0 +1,154 @@
+"""The frame loop of every run (play, replay, live, in a window or not).
+
+Frame ``k`` is at ``t = k / fps``. Each pass of the loop handles the display's events, then
+runs every frame due by the clock's now, back to back (file time: all of them; the wall
+clock: those whose time has come, catching up after a slow draw and never skipping one),
+and then lets the display draw the newest frame (at most once a display period). A frame:
+the source hands over its hits and the commands due, the director schedules and advances,
+and every sink observes the frame. When drawing is slow, draws are dropped, never frames, so
+the show keeps the drummer's time.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from time import perf_counter
+
+from ..core.conductor import HitRecord
+from ..core.director import Director, Frame
+from .clock import Clock, FileClock
+from .profile import Profile
+from .sinks import Display, Sink, SinkFactory
+from .source import Source
+
+#: A frame is due when its time is at most this much after now, seconds (float slack).
+DUE_SLACK = 1e-9
+
+
+@dataclass
+class RunSummary:
+    """What a run produced, for the CLI to report."""
+
+    frames: int = 0
+    seconds: float = 0.0
+    actions: int = 0
+    clamped_frames: int = 0
+    hits: int = 0
+    refusals: list[str] = field(default_factory=list)
+    #: What the conductor told (a tap the file's tempo map overrides, a missing phrase).
+    messages: list[str] = field(default_factory=list)
+    trace: Path | None = None
+    bvh: list[Path] = field(default_factory=list)
+    glb: list[Path] = field(default_factory=list)
+    #: ``--profile``: the time per stage of the frame loop.
+    profile: Profile | None = None
+
+    def add(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
+        """Count one frame and the hits before it."""
+        self.frames += 1
+        self.seconds = frame.t
+        self.actions += len(frame.actions)
+        self.hits += len(hits)
+        self.refusals += [
+            f"t={p.t:.2f}s lion {p.lion}: {p.reason}" for p in frame.plans if p.path is None
+        ]
+        self.clamped_frames += int(frame.poses.clamped.any())
+
+
+def frame_count(seconds: float, fps: float) -> int:
+    """Frames of a run of ``seconds`` at ``fps``, both ends included (``t = 0 .. seconds``)."""
+    return math.floor(seconds * fps + 1e-9) + 1
+
+
+@dataclass
+class Run:
+    """One run: a source, the director, a clock and the sinks.
+
+    Attributes:
+        director: the simulation.
+        source: what is due by each frame (hits and commands).
+        fps: frames per second of the simulation.
+        seconds: how long the run lasts (None: until ``stop`` or the display closes).
+        sinks: makers of the outputs, opened in this order in one ``ExitStack`` (a display
+            among them is pumped and drawn by the loop).
+        clock: the run's clock; None: the display's wall clock if one is shown, else file
+            time.
+        stop: asked once a pass; True ends the run (SIGINT/SIGTERM in a live show).
+        summary: what the run did (sinks that write files list them in it).
+    """
+
+    director: Director
+    source: Source
+    fps: float
+    seconds: float | None
+    sinks: list[SinkFactory] = field(default_factory=list)
+    clock: Clock | None = None
+    stop: Callable[[], bool] = lambda: False
+    summary: RunSummary = field(default_factory=RunSummary)
+
+
+def _name(sink: Sink) -> str:
+    return str(getattr(sink, "name", type(sink).__name__))
+
+
+def run_frames(run: Run) -> RunSummary:
+    """Run ``run`` to its end (see the module's doc); returns its summary. The sinks are
+    closed at the end, with ``failed`` set when the run stopped on an error."""
+    summary = run.summary
+    director, source, fps = run.director, run.source, run.fps
+    frames = None if run.seconds is None else frame_count(run.seconds, fps)
+    profile = summary.profile
+    with contextlib.ExitStack() as stack:
+        sinks: list[Sink] = []
+        for make in run.sinks:
+            sink = make()
+            stack.push(lambda kind, *_, sink=sink: sink.close(kind is not None))
+            sinks.append(sink)
+        names = [f"sink {_name(s)}" for s in sinks]
+        display = next((s for s in sinks if isinstance(s, Display)), None)
+        clock = run.clock or getattr(display, "clock", None) or FileClock()
+        if frames is None and not clock.wall:
+            raise ValueError("a run on file time needs a length (seconds)")
+
+        def step(t: float) -> None:
+            t0 = perf_counter()
+            hits, commands = source.due(t)
+            t1 = perf_counter()
+            director.schedule(commands)
+            t2 = perf_counter()
+            frame = director.advance(t)
+            t3 = perf_counter()
+            if profile is None:
+                for sink in sinks:
+                    sink.observe(frame, hits)
+            else:
+                profile.add("poll/feed", t1 - t0)
+                profile.add("schedule", t2 - t1)
+                profile.add("advance", t3 - t2)
+                for sink, name in zip(sinks, names, strict=True):
+                    s0 = perf_counter()
+                    sink.observe(frame, hits)
+                    profile.add(name, perf_counter() - s0)
+                profile.add("frame", perf_counter() - t0)
+            summary.add(frame, hits)
+
+        clock.start()
+        k = 0
+        while frames is None or k < frames:
+            if run.stop() or (display is not None and not display.pump()):
+                break
+            now = clock.now()
+            while (frames is None or k < frames) and k / fps <= now + DUE_SLACK:
+                step(k / fps)
+                k += 1
+            if display is not None:
+                d0 = perf_counter()
+                if display.present(clock.now()) and profile is not None:
+                    profile.add("draw", perf_counter() - d0)
+            if frames is None or k < frames:
+                clock.wait(k / fps)
+    return summary

@@ -1,0 +1,124 @@
+"""Sources: what becomes due by ``t`` (the hits to trace and the commands to schedule).
+
+Every source is a conductor (mapping and quantising pad hits and keys) fed by an event
+stream: none for play scripts (their commands are scheduled up front; the window's keys go
+through the conductor), a recorded file's events on file time, or live ports polled on the
+wall clock. A play under the pads (``live --play``) adds its cursor's commands.
+
+Times are seconds of run time.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Protocol
+
+from ..core.commands import Command
+from ..core.conductor import Conductor, HitRecord
+from ..core.director import Director
+from ..core.events import MidiEvent
+from ..core.mapping import Mapping
+from ..core.play_cursor import PlayCursor
+from ..core.script import Play
+from ..formats.smf import Recording
+
+
+class PortState(Protocol):
+    """What the screen and the terminal say of a port: its name and ``connected`` /
+    ``disconnected`` / ``waiting``."""
+
+    @property
+    def name(self) -> str: ...
+
+    @property
+    def state(self) -> str: ...
+
+
+class EventSource(Protocol):
+    """The live edge: a port (or a fake one in tests) handing over what arrived since the
+    last poll, each event stamped with its arrival time on the run's clock (``PortInput``)."""
+
+    @property
+    def status(self) -> PortState: ...
+
+    def poll(self) -> list[MidiEvent]: ...
+
+    def close(self) -> None: ...
+
+
+#: Events due by ``t`` seconds, in time order.
+Events = Callable[[float], list[MidiEvent]]
+
+
+def no_events(t: float) -> list[MidiEvent]:
+    return []
+
+
+class FileEvents:
+    """A recording's events on file time: ``(t)`` gives those not handed over yet up to
+    ``t`` seconds."""
+
+    def __init__(self, recording: Recording) -> None:
+        self.events = recording.events
+        self.cursor = 0
+
+    def __call__(self, t: float) -> list[MidiEvent]:
+        start = self.cursor
+        while self.cursor < len(self.events) and self.events[self.cursor].t <= t:
+            self.cursor += 1
+        return list(self.events[start : self.cursor])
+
+
+class PortEvents:
+    """Live ports: every port polled (each event keeps its arrival stamp), merged in time
+    order; ``t`` is not used (the ports stamp on the run's wall clock)."""
+
+    def __init__(self, ports: Sequence[EventSource]) -> None:
+        self.ports = list(ports)
+
+    def __call__(self, t: float) -> list[MidiEvent]:
+        events: list[MidiEvent] = []
+        for port in self.ports:
+            events += port.poll()
+        events.sort(key=lambda e: e.t)
+        return events
+
+
+def conductor_for(
+    director: Director,
+    mapping: Mapping,
+    bpm: float,
+    tempo_source: str,
+    phrases: dict[str, Play | str] | None = None,
+) -> Conductor:
+    """A conductor for ``director``'s troupe, wired to it: a hit waits while the dancer is
+    busy with an action of its kind (``Conductor.busy``)."""
+    conductor = Conductor(mapping, director.lions, bpm, tempo_source, phrases)
+    conductor.busy = director.busy_until
+    return conductor
+
+
+class Source:
+    """A conductor fed by ``events``, plus a play under the pads (``cursor``).
+
+    Attributes:
+        polled: the events handed over for the last frame (what a recorder keeps).
+    """
+
+    def __init__(
+        self, conductor: Conductor, events: Events = no_events, cursor: PlayCursor | None = None
+    ) -> None:
+        self.conductor = conductor
+        self.events = events
+        self.cursor = cursor
+        self.polled: list[MidiEvent] = []
+
+    def due(self, t: float) -> tuple[list[HitRecord], list[Command]]:
+        """The hits that came by ``t`` (in arrival order) and the commands due by ``t``."""
+        conductor = self.conductor
+        self.polled = self.events(t)
+        hits = [h for h in (conductor.feed(e) for e in self.polled) if h is not None]
+        commands = conductor.due(t)
+        if self.cursor is not None:
+            commands += self.cursor.due(conductor.grid, t)
+        return hits, commands
