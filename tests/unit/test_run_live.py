@@ -1,0 +1,177 @@
+"""The live show's run assembly with a fake port behind the same edge contract as
+``PortInput.poll()`` and a wall clock stepped by hand: hits land in the trace, the recorder
+records them, a recording replays to the same actions, and a sink that fails to open closes
+what was opened before it. (The real ports are tested over JACK: test_live_jack.py.)"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+from rhycap_live.app import RunOptions, RunSummary, Show, View, ViewFactory, replay
+from rhycap_live.core.events import MidiEvent
+from rhycap_live.formats.mapping import default_mapping
+from rhycap_live.formats.smf import load_midi
+from rhycap_live.live.recorder import Recorder
+from rhycap_live.live.show import LiveOptions, PortOpener, run_live
+from rhycap_live.run.clock import WallClock
+from rhycap_live.run.source import EventSource
+
+
+class ManualTime:
+    """Seconds that move only when the run sleeps."""
+
+    def __init__(self) -> None:
+        self.now = 50.0
+
+    def __call__(self) -> float:
+        return self.now
+
+    def sleep(self, seconds: float) -> None:
+        self.now += max(seconds, 1e-4)
+
+
+@dataclass
+class Status:
+    name: str
+    state: str = "connected"
+
+
+@dataclass
+class FakePort:
+    """A port whose messages ``(t, bytes)`` arrive at their time on ``clock``."""
+
+    clock: WallClock
+    sends: list[tuple[float, tuple[int, ...]]]
+    status: Status = field(default_factory=lambda: Status("fake-kit"))
+    closed: bool = False
+    _next: int = 0
+
+    def poll(self) -> list[MidiEvent]:
+        now, out = self.clock.now(), []
+        while self._next < len(self.sends) and self.sends[self._next][0] <= now:
+            t, raw = self.sends[self._next]
+            channel = (raw[0] & 0x0F) + 1
+            if raw[0] & 0xF0 == 0x90:
+                out.append(MidiEvent(t, "fake-kit", "note_on", channel, raw[1], raw[2], raw=raw))
+            else:
+                out.append(MidiEvent(t, "fake-kit", "control_change", channel, control=raw[1],
+                                     value=raw[2], raw=raw))  # fmt: skip
+            self._next += 1
+        return out
+
+    def close(self) -> None:
+        self.closed = True
+
+
+#: Kicks, snares, a crash and a tom with hi-hat pedal moves between them.
+SENDS = [(0.5 + 0.21 * k, (0x99, (36, 38, 49, 45)[k % 4], 30 + 7 * k)) for k in range(12)] + [
+    (0.6 + 0.21 * k, (0xB9, 4, 10 * k)) for k in range(12)
+]
+SENDS.sort()
+
+
+def fake_ports() -> tuple[PortOpener, list[FakePort]]:
+    """An opener of one fake port (as ``open_ports`` opens the real ones), and the ports."""
+    ports: list[FakePort] = []
+
+    def opener(stack: contextlib.ExitStack, clock: WallClock) -> list[EventSource]:
+        port = FakePort(clock, SENDS)
+        stack.callback(port.close)
+        ports.append(port)
+        return [port]
+
+    return opener, ports
+
+
+def live_run(
+    options: RunOptions, record: Path | None = None, view: ViewFactory | None = None
+) -> tuple[RunSummary, list[FakePort]]:
+    """``live`` on the fake port, on a wall clock stepped by hand."""
+    time = ManualTime()
+    opener, ports = fake_ports()
+    live = LiveOptions(virtual=("fake-kit",), record=record)
+    summary = run_live(
+        default_mapping(), None, options, live, view, opener, WallClock(time, time.sleep)
+    )
+    return summary, ports
+
+
+def lines(path: Path) -> list[dict]:
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+def test_hits_from_the_port_land_in_the_trace_with_their_arrival_times(tmp_path: Path) -> None:
+    trace = tmp_path / "live.jsonl"
+    summary, ports = live_run(RunOptions(seconds=4.0, trace=trace))
+    hits = [line for line in lines(trace) if line["type"] == "hit"]
+    notes = [(t, raw) for t, raw in SENDS if raw[0] == 0x99]
+    assert [h["note"] for h in hits] == [raw[1] for _, raw in notes]
+    assert [h["t"] for h in hits] == pytest.approx([t for t, _ in notes])
+    assert summary.hits == len(notes) and summary.frames == 241
+    assert any(line["type"] == "action" and line["source"] == "midi" for line in lines(trace))
+    assert ports[0].closed
+
+
+def test_the_recorder_records_every_message_and_replays_to_the_same_actions(
+    tmp_path: Path,
+) -> None:
+    record, trace = tmp_path / "show.mid", tmp_path / "live.jsonl"
+    live_run(RunOptions(seconds=4.0, trace=trace), record)
+    recording = load_midi(record)
+    got = [(e.t, e.raw) for e in recording.events if e.type in ("note_on", "control_change")]
+    assert [raw for _, raw in got] == [raw for _, raw in SENDS]
+    assert [t for t, _ in got] == pytest.approx([t for t, _ in SENDS], abs=2e-3)
+    replayed = tmp_path / "replay.jsonl"
+    replay(recording, default_mapping(), RunOptions(seconds=4.0, trace=replayed))
+
+    def actions(path: Path) -> list[tuple[object, ...]]:
+        return [(a["dancer"], a["kind"], a["code"], round(a["t_start"], 3))
+                for a in lines(path) if a["type"] == "action"]  # fmt: skip
+
+    assert actions(trace) == actions(replayed) != []
+
+
+def test_a_sink_that_fails_to_open_closes_the_recorder_and_the_ports(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    closed: list[Path] = []
+    close = Recorder.close
+
+    def noted(self: Recorder) -> None:
+        close(self)
+        closed.append(self.path)
+
+    monkeypatch.setattr(Recorder, "close", noted)
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    record = tmp_path / "show.mid"
+    time = ManualTime()
+    opener, ports = fake_ports()
+    live = LiveOptions(virtual=("fake-kit",), record=record)
+    options = RunOptions(seconds=1.0, trace=blocker / "live.jsonl")
+    with pytest.raises(OSError):  # the trace opens after the recorder, under a file
+        run_live(default_mapping(), None, options, live, None, opener, WallClock(time, time.sleep))
+    assert closed == [record] and ports[0].closed
+    assert load_midi(record).events == ()  # saved whole, if empty
+
+
+def test_a_view_that_fails_to_open_closes_the_ports_and_makes_nothing(tmp_path: Path) -> None:
+    ports: list[FakePort] = []
+
+    def broken_view(show: Show) -> View:
+        raise RuntimeError("no GL here")
+
+    record, trace = tmp_path / "show.mid", tmp_path / "live.jsonl"
+    time = ManualTime()
+    opener, ports = fake_ports()
+    live = LiveOptions(virtual=("fake-kit",), record=record)
+    with pytest.raises(RuntimeError, match="no GL"):
+        run_live(default_mapping(), None, RunOptions(seconds=1.0, trace=trace), live,
+                 broken_view, opener, WallClock(time, time.sleep))  # fmt: skip
+    assert ports[0].closed
+    assert not record.exists() and not trace.exists()  # the view opens first
