@@ -350,3 +350,108 @@ def test_the_sliders_set_the_lions_exaggeration_and_timing_and_f11_toggles(
     assert seen["toggled"] == 1.0
     plans = [line for line in trace.read_text().splitlines() if '"plan"' in line]
     assert len(plans) == 1  # dragging a slider is not a click on the floor
+
+
+#: How long a draw takes in the slow-renderer tests, seconds (a weak GPU at a large size).
+SLOW_DRAW = 0.05
+
+
+def slow_window(show: Show, windows: list[object]) -> object:
+    """A window whose every draw takes at least ``SLOW_DRAW`` (it draws, then waits)."""
+    import time
+
+    from rhycap_live.show.window import ShowWindow
+
+    class Slow(ShowWindow):
+        def draw(self) -> None:
+            t0 = time.perf_counter()
+            super().draw()
+            time.sleep(max(0.0, SLOW_DRAW - (time.perf_counter() - t0)))
+
+    window = Slow(show, (320, 200), visible=False)
+    windows.append(window)
+    return window
+
+
+def check_kept_time(windows: list[object], summary: object, seconds: float) -> None:
+    """The run ended within half a second of its length on its wall clock (which a live
+    show starts before it opens the window, a play at its first frame), never skipped a
+    frame, and drew its newest frames: the last one drawn is within two frames of the
+    director's last."""
+    from rhycap_live.show.window import ShowWindow
+
+    (window,) = windows
+    assert isinstance(window, ShowWindow)
+    wall = window.clock.now()
+    fps = 60.0
+    assert wall <= seconds + 0.5, f"the show took {wall:.2f} s of wall time for {seconds} s"
+    assert summary.frames == round(seconds * fps) + 1  # type: ignore[attr-defined]
+    assert window.drawn_t is not None
+    assert summary.seconds - window.drawn_t <= 2 / fps + 1e-9  # type: ignore[attr-defined]
+    draws = len(window.draw_ms)
+    assert 0.5 * seconds / SLOW_DRAW <= draws <= seconds / SLOW_DRAW + 1  # draws were dropped
+    assert min(window.draw_ms) >= 1e3 * SLOW_DRAW
+    assert "slow display" in window.view.hud.rate.text  # the HUD says so
+
+
+def test_a_slow_renderer_drops_draws_and_play_keeps_time(tmp_path: Path) -> None:
+    """``play --seconds 8`` in a window whose every draw takes 50 ms ends in 8.5 s of wall
+    time, with every simulation frame, the trace as headless, the newest frame drawn."""
+    windows: list[object] = []
+    trace = tmp_path / "slow.jsonl"
+    options = RunOptions(seconds=8.0, trace=trace, stage=load_stage(COURTYARD))
+    summary = run_plays([load_play(SNEAKING)], options, lambda s: slow_window(s, windows))
+    check_kept_time(windows, summary, 8.0)
+    assert trace.read_bytes() == headless_trace(tmp_path, 8.0).read_bytes()
+
+
+def test_a_slow_renderer_drops_draws_and_live_keeps_time(
+    jack: dict[str, str], tmp_path: Path
+) -> None:
+    """``live --seconds 8`` over a virtual JACK port in the same slow window: it ends in 8.5 s
+    and each hit is traced where it was sent (the lion is not seconds behind the kit)."""
+    import threading
+    import time
+
+    import rtmidi
+
+    from rhycap_live.formats.mapping import default_mapping
+    from rhycap_live.live.show import LiveOptions, run_live
+
+    sent: list[float] = []
+
+    def kicks() -> None:
+        out = rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "rhycap-slow-sender")
+        deadline = time.monotonic() + 15
+        while not any("rhy-slow-kit" in p for p in out.get_ports()):
+            if time.monotonic() > deadline:
+                return
+            time.sleep(0.05)
+        out.open_port(next(i for i, p in enumerate(out.get_ports()) if "rhy-slow-kit" in p))
+        time.sleep(1.0)
+        for _ in range(8):  # a step (0.6 s at 100 BPM) apart: the lion is free for each
+            out.send_message([0x99, 36, 100])
+            sent.append(time.monotonic())
+            time.sleep(0.8)
+        out.close_port()
+
+    windows: list[object] = []
+    sender = threading.Thread(target=kicks)
+    sender.start()
+    trace = tmp_path / "live.jsonl"
+    live = LiveOptions(virtual=("rhy-slow-kit",), midi_api="jack")
+    summary = run_live(default_mapping(), None, RunOptions(seconds=8.0, trace=trace), live,
+                       lambda s: slow_window(s, windows))  # fmt: skip
+    sender.join()
+    check_kept_time(windows, summary, 8.0)
+    hits = [json.loads(line) for line in trace.read_text().splitlines() if '"hit"' in line]
+    assert len(hits) == 8
+    frames = {round(json.loads(line)["t"], 6) for line in trace.read_text().splitlines()
+              if '"frame"' in line}  # fmt: skip
+    assert len(frames) == summary.frames  # every frame, none skipped
+    # each hit's step starts within a sixteenth and a frame of its arrival, on the run's clock
+    steps = [json.loads(line) for line in trace.read_text().splitlines() if '"action"' in line]
+    heads = sorted(s["t_start"] for s in steps if s["dancer"] == 0)
+    sixteenth = 60.0 / 100.0 / 4.0
+    for hit in hits:
+        assert any(0 <= t - hit["t"] <= sixteenth + 1 / 60 + 1e-6 for t in heads), hit
