@@ -611,6 +611,10 @@ def cmd_doctor(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import engine
 
+    if args.rest[:1] == ["soak"]:  # memory over a three-hour replay: its own options
+        from .bench import soak
+
+        return soak.run(args.rest[1:])
     return int(engine.run(list(args.rest)))
 
 

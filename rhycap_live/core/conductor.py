@@ -15,7 +15,8 @@ move it (they say so once in ``messages``); a clock in the file still wins over 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
 from collections.abc import Mapping as MappingABC
 from dataclasses import dataclass, field
 
@@ -28,6 +29,9 @@ from .tempo import ClockFollower, FreeGrid, TapTempo
 
 #: Sixteenths in a bar (phrases start on the next bar line).
 BAR = 16
+#: How many of its messages the conductor keeps (the screen shows a few; a long show must
+#: not grow by one for every unrouted hit).
+MESSAGES_KEPT = 64
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,41 @@ class _Slot:
     )
 
 
+class MessageLog:
+    """Messages for the screen, oldest first: the newest ``keep`` are kept, ``told`` counts
+    every one ever appended, so each reader (the terminal, the window) keeps its own place
+    in that count (``since``)."""
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __init__(self, keep: int = MESSAGES_KEPT) -> None:
+        self._kept: deque[str] = deque(maxlen=keep)
+        self.told = 0
+
+    def append(self, message: str) -> None:
+        self._kept.append(message)
+        self.told += 1
+
+    def since(self, told: int) -> list[str]:
+        """The messages appended after the first ``told`` (those still kept)."""
+        new = min(self.told - told, len(self._kept))
+        return list(self._kept)[len(self._kept) - new :] if new > 0 else []
+
+    def clear(self) -> None:
+        self._kept.clear()
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._kept)
+
+    def __len__(self) -> int:
+        return len(self._kept)
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, MessageLog | list | tuple):
+            return list(self) == list(other)
+        return NotImplemented
+
+
 class Conductor:
     """Maps and quantises MIDI events into commands for a troupe of ``lions``.
 
@@ -94,9 +133,9 @@ class Conductor:
         self.state = [LionState() for _ in range(lions)]
         self._slots: dict[tuple[int, ActionKind], _Slot] = {}
         self._ready: list[Command] = []
-        #: Messages for the screen (a missing phrase, an unrouted lion), oldest first;
-        #: append-only: each reader (the terminal, the window) keeps its own place.
-        self.messages: list[str] = []
+        #: Messages for the screen (a missing phrase, an unrouted lion), oldest first; the
+        #: newest ``MESSAGES_KEPT``: each reader keeps its own place (``messages.since``).
+        self.messages = MessageLog()
         #: When each lion's current action of a kind ends (the director's, set by the
         #: caller; a play or phrase under the pads keeps a hit waiting until then).
         self.busy: Callable[[int, ActionKind], float] = lambda lion, kind: -math.inf

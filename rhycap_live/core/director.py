@@ -15,7 +15,7 @@ tail follows); gestures drive the head dancer's arms relative to his lower body.
 from __future__ import annotations
 
 import heapq
-from collections import defaultdict
+from collections import defaultdict, deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
@@ -47,6 +47,8 @@ _PRECEDENCE = {"midi": 0, "key": 0, "finale": 1, "play": 2, "phrase": 2}
 GOAL_STEP = 2.5
 #: Commands due within this much of ``t`` count as due (guards float rounding of k / fps).
 _DUE_EPS = 1e-9
+#: How many skipped commands the director keeps (for tests and tools; a show runs for hours).
+SKIPPED_KEPT = 256
 
 
 @dataclass(frozen=True)
@@ -161,8 +163,10 @@ class Director:
         self._homes = [(s.x, s.z) for s in starts]
         self._plans: list[PlanRecord] = []
         self._busy: dict[tuple[int, str], float] = {}
-        #: Commands that came while their dancer was busy with an action of their kind.
-        self.skipped: list[ActionCommand] = []
+        #: The latest commands that came while their dancer was busy with an action of their
+        #: kind (the newest ``SKIPPED_KEPT``; ``skipped_count`` counts them all).
+        self.skipped: deque[ActionCommand] = deque(maxlen=SKIPPED_KEPT)
+        self.skipped_count = 0
         if navigator is not None:
             for lion in range(self.lions):
                 record = navigator.replan(0.0, lion, self.places)
@@ -243,6 +247,7 @@ class Director:
                 # command that comes while one runs, or with a pad's at the same instant,
                 # gives way (pads play over a play)
                 self.skipped.append(cmd)
+                self.skipped_count += 1
                 continue
             taken.add(slot)
             if (

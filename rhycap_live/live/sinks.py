@@ -96,9 +96,9 @@ class TerminalReport:
             self.report(f"port {k}", f"port {port.status.name}: {port.status.state}")
         self.report("tempo", f"tempo {c.bpm(t):.0f} BPM ({c.tempo_source}), "
                     f"clock {c.clock.status(t)}")  # fmt: skip
-        for message in c.messages[self.read :]:
+        for message in c.messages.since(self.read):
             self.report(f"msg {message}", message)
-        self.read = len(c.messages)
+        self.read = c.messages.told
 
     def close(self, failed: bool) -> None:
         pass

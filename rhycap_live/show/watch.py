@@ -107,9 +107,9 @@ class Watch:
             self.actions.append(action)
             if action.dancer % 2 == 0:  # what the lion does is what its head dancer does
                 self.current[(action.dancer // 2, action.kind)] = action
-        for message in self.conductor.messages[self._messages_read :]:
+        for message in self.conductor.messages.since(self._messages_read):
             self.say(frame.t, message)
-        self._messages_read = len(self.conductor.messages)
+        self._messages_read = self.conductor.messages.told
 
     def say(self, t: float, text: str) -> None:
         """Show ``text`` on screen for a while (a refusal, a file error, a port event)."""
