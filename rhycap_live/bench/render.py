@@ -11,7 +11,11 @@ included, and read back, as ``--video`` does. Per frame:
   the HUD's text and lane (``StageView.timing["cpu_ms"]``). On a real GPU this is what the
   window pays on the CPU per drawn frame beside the driver's submission;
 - **gl**: the GL calls (on llvmpipe they include the rasterising), and **read** the
-  resolve and ``glReadPixels``.
+  resolve and ``glReadPixels``;
+- **offline** the whole frame as ``--video`` pays it (watch, draw, read back), and
+  **window** what a draw of the show's window takes (a hidden ``ShowWindow`` at the same
+  size: draw into its target, blit, flip), each p50 / p99 / max. A window whose draw takes
+  longer than a display period draws less often (the show keeps time: see ``run.loop``).
 
 Target: the window holds 60 fps with 8 lions on a real GPU, which here means CPU time outside
 GL under 4 ms a frame (median). Missing it is reported, not an error.
@@ -28,6 +32,7 @@ import numpy as np
 from ..app import Show, build_director
 from ..core.commands import PlaySettings, script_commands
 from ..core.conductor import Conductor
+from ..core.director import Frame
 from ..core.mapping import Mapping
 from ..formats.play import load_play
 from .engine import plays_dir
@@ -88,6 +93,7 @@ def bench_render_case(lions: int, frames: int, size: tuple[int, int] = SIZE) -> 
         view.delete()
         target.delete()
         window.close()
+    drawn = window_draw_ms(show, sim, size)
     return {
         "lions": lions,
         "size": list(size),
@@ -97,9 +103,34 @@ def bench_render_case(lions: int, frames: int, size: tuple[int, int] = SIZE) -> 
         "cpu_outside_gl_ms_p95": float(np.percentile(cpu, 95)),
         "gl_ms_median": float(np.median(gl)),
         "read_ms_median": float(np.median(read)),
+        "offline_ms": _spread(total),
+        "window_ms": _spread(drawn),
         "blank": blank,
         "renderer": renderer,
     }
+
+
+def window_draw_ms(show: Show, sim: list[Frame], size: tuple[int, int]) -> list[float]:
+    """What each draw of the show's window takes, ms, over the frames ``sim`` (a hidden
+    window of ``size``; the first ``WARMUP`` draws are not counted)."""
+    from ..show.window import ShowWindow
+
+    window = ShowWindow(show, size, visible=False)
+    out = []
+    try:
+        for k, frame in enumerate(sim):
+            window.observe(frame, ())
+            t0 = time.perf_counter()
+            window.draw()
+            if k >= WARMUP:
+                out.append(1e3 * (time.perf_counter() - t0))
+    finally:
+        window.close()
+    return out
+
+
+def _spread(ms: list[float]) -> dict[str, float]:
+    return {"p50": float(np.median(ms)), "p99": float(np.percentile(ms, 99)), "max": max(ms)}
 
 
 class NoOpenGL(RuntimeError):
@@ -139,6 +170,13 @@ def report_lines(res: dict[str, Any]) -> list[str]:
             f"  {r['lions']:5d}   {r['fps']:8.1f}   {r['cpu_outside_gl_ms_median']:12.2f} / "
             f"{r['cpu_outside_gl_ms_p95']:5.2f}              {r['gl_ms_median']:6.1f}"
             f"  {r['read_ms_median']:6.1f}" + ("   BLANK FRAMES" if r["blank"] else "")
+        )
+    lines.append("  lions   frame ms (p50 / p99 / max): offline (draw + read back)   window draw")
+    for r in res["rows"]:
+        o, w_ = r["offline_ms"], r["window_ms"]
+        lines.append(
+            f"  {r['lions']:5d}   {o['p50']:6.1f} / {o['p99']:6.1f} / {o['max']:6.1f}"
+            f"                  {w_['p50']:6.1f} / {w_['p99']:6.1f} / {w_['max']:6.1f}"
         )
     t = res["target"]
     verdict = "PASS" if t["pass"] else "MISS"
