@@ -20,9 +20,10 @@ demo: demo-system $(STAMP)
 # System parts (tools/system-parts.sh says what each is, per Debian package): each is installed
 # only where its command or library is missing, and one that cannot be installed never stops the
 # run (the tests that need it skip and say why). The demo needs headless OpenGL and the HUD's font
-# only; the tests also need a JACK server, Node.js with npm and the X11/GL libraries bpy loads.
+# only; the tests also need a JACK server, Node.js with npm, the X11/GL libraries bpy loads and
+# Xvfb (the real window on an X server).
 DEMO_PARTS := gl fonts
-TEST_PARTS := jack gl fonts node blender
+TEST_PARTS := jack gl fonts node blender xvfb
 # The glTF validator (npm), installed into the checkout.
 VALIDATOR := .cache/node/node_modules/gltf-validator
 # Blender as a Python module (bpy, for the Blender import test) in its own virtual

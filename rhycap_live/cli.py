@@ -445,6 +445,10 @@ def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[n
         print(f"frames: {view.frames}/frame_*.png")
     if view is not None and view.video is not None:
         print(f"video: {view.video}")
+    if summary.draws:
+        rate = summary.draws / max(summary.wall_seconds or 0.0, 1e-9)
+        print(f"window: {summary.draws} draws in {summary.wall_seconds:.2f} s of wall time "
+              f"({rate:.0f} a second; frames are never dropped, draws are)")  # fmt: skip
     if summary.profile is not None:
         print("\n".join(summary.profile.lines()))
 

@@ -14,6 +14,7 @@
 #         node   Node.js and npm for Khronos's glTF validator             Debian: nodejs npm (npm only without an npm command)
 #         osc    liblo's oscdump and oscsend                              Debian: liblo-tools
 #         blender the X11 and GL libraries Blender's bpy module loads       Debian: libx11-6 libxrender1 libxfixes3 libxi6 libxkbcommon0 libsm6 libxt6 libgl1 libopengl0
+#         xvfb   a virtual X server, to open the real window in tests        Debian: xvfb xauth
 set -u
 
 present() {
@@ -31,6 +32,7 @@ present() {
                         libxkbcommon.so.0 libSM.so.6 libXt.so.6 libGL.so.1 libOpenGL.so.0; do
                ldconfig -p 2>/dev/null | grep -q "$lib" || return 1
              done ;;
+    xvfb)  command -v Xvfb >/dev/null 2>&1 && command -v xvfb-run >/dev/null 2>&1 ;;
     *)     echo "system-parts: unknown part $1" >&2; return 0 ;;
   esac
 }
@@ -47,6 +49,7 @@ packages() {
            echo ;;
     osc)   echo liblo-tools ;;
     blender) echo libx11-6 libxrender1 libxfixes3 libxi6 libxkbcommon0 libsm6 libxt6 libgl1 libopengl0 ;;
+    xvfb)  echo xvfb xauth ;;
   esac
 }
 

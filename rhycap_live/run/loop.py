@@ -46,6 +46,10 @@ class RunSummary:
     glb: list[Path] = field(default_factory=list)
     #: ``--profile``: the time per stage of the frame loop.
     profile: Profile | None = None
+    #: On the wall clock: how long the run took, seconds (None on file time).
+    wall_seconds: float | None = None
+    #: How many times the display drew (0 without one).
+    draws: int = 0
 
     def add(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         """Count one frame and the hits before it."""
@@ -147,8 +151,11 @@ def run_frames(run: Run) -> RunSummary:
                 k += 1
             if display is not None:
                 d0 = perf_counter()
-                if display.present(clock.now()) and profile is not None:
-                    profile.add("draw", perf_counter() - d0)
+                if display.present(clock.now()):
+                    summary.draws += 1
+                    if profile is not None:
+                        profile.add("draw", perf_counter() - d0)
             if frames is None or k < frames:
                 clock.wait(k / fps)
+        summary.wall_seconds = clock.now() if clock.wall else None
     return summary
