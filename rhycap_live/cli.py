@@ -439,6 +439,8 @@ def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[n
         print(f"glb: {path}")
     for refusal in summary.refusals:
         print(f"planner: {refusal}")
+    if summary.refused > len(summary.refusals):
+        print(f"planner: ... {summary.refused - len(summary.refusals)} more refusals")
     for message in summary.messages:
         print(f"note: {message}")
     if view is not None and view.frames is not None:

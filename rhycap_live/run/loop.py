@@ -27,6 +27,8 @@ from .source import Source
 
 #: A frame is due when its time is at most this much after now, seconds (float slack).
 DUE_SLACK = 1e-9
+#: How many planner refusals a summary lists (a blocked goal refuses every step for hours).
+REFUSALS_KEPT = 50
 
 
 @dataclass
@@ -38,7 +40,9 @@ class RunSummary:
     actions: int = 0
     clamped_frames: int = 0
     hits: int = 0
+    #: The first ``REFUSALS_KEPT`` planner refusals; ``refused`` counts them all.
     refusals: list[str] = field(default_factory=list)
+    refused: int = 0
     #: What the conductor told (a tap the file's tempo map overrides, a missing phrase).
     messages: list[str] = field(default_factory=list)
     trace: Path | None = None
@@ -57,9 +61,11 @@ class RunSummary:
         self.seconds = frame.t
         self.actions += len(frame.actions)
         self.hits += len(hits)
-        self.refusals += [
-            f"t={p.t:.2f}s lion {p.lion}: {p.reason}" for p in frame.plans if p.path is None
-        ]
+        for p in frame.plans:
+            if p.path is None:
+                self.refused += 1
+                if len(self.refusals) < REFUSALS_KEPT:
+                    self.refusals.append(f"t={p.t:.2f}s lion {p.lion}: {p.reason}")
         self.clamped_frames += int(frame.poses.clamped.any())
 
 
