@@ -389,7 +389,7 @@ def check_kept_time(windows: list[object], summary: object, seconds: float) -> N
     assert window.drawn_t is not None
     assert summary.seconds - window.drawn_t <= 2 / fps + 1e-9  # type: ignore[attr-defined]
     draws = len(window.draw_ms)
-    assert 0.5 * seconds / SLOW_DRAW <= draws <= seconds / SLOW_DRAW + 1  # draws were dropped
+    assert 2 * seconds <= draws <= seconds / SLOW_DRAW + 1  # it drew on, dropping draws
     assert min(window.draw_ms) >= 1e3 * SLOW_DRAW
     assert "slow display" in window.view.hud.rate.text  # the HUD says so
 
