@@ -143,6 +143,12 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--trace", type=Path, metavar="FILE.jsonl", help="write the motion trace")
     p.add_argument(
+        "--profile",
+        action="store_true",
+        help="at the end, print where a frame's time went: each stage of the frame loop "
+        "(poll/feed, schedule, advance, each output, draw), p50/p99/max in ms",
+    )
+    p.add_argument(
         "--export",
         type=Path,
         action="append",
@@ -348,6 +354,7 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         stage=None if args.stage is None else load_stage(resolve(STAGE, args.stage)),
         goal=args.goal,
         until_closed=ViewRequest.of(args).window,
+        profile=args.profile,
     )
 
 
@@ -444,12 +451,20 @@ def _report(summary, view: ViewRequest | None = None) -> None:  # type: ignore[n
         print(f"glb: {path}")
     for refusal in summary.refusals:
         print(f"planner: {refusal}")
+    if summary.refused > len(summary.refusals):
+        print(f"planner: ... {summary.refused - len(summary.refusals)} more refusals")
     for message in summary.messages:
         print(f"note: {message}")
     if view is not None and view.frames is not None:
         print(f"frames: {view.frames}/frame_*.png")
     if view is not None and view.video is not None:
         print(f"video: {view.video}")
+    if summary.draws:
+        rate = summary.draws / max(summary.wall_seconds or 0.0, 1e-9)
+        print(f"window: {summary.draws} draws in {summary.wall_seconds:.2f} s of wall time "
+              f"({rate:.0f} a second; frames are never dropped, draws are)")  # fmt: skip
+    if summary.profile is not None:
+        print("\n".join(summary.profile.lines()))
 
 
 def cmd_play(args: argparse.Namespace) -> int:
@@ -618,6 +633,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from .bench import accent
 
         return int(accent.run(list(args.rest[1:])))
+
+    if args.rest[:1] == ["soak"]:  # memory over a three-hour replay: its own options
+        from .bench import soak
+
+        return soak.run(args.rest[1:])
     return int(engine.run(list(args.rest)))
 
 

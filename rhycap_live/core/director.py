@@ -16,7 +16,7 @@ accent (``core.accent``) is layered on the pose from the hit's own time, not qua
 from __future__ import annotations
 
 import heapq
-from collections import defaultdict
+from collections import defaultdict, deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
 
@@ -52,6 +52,8 @@ _DUE_EPS = 1e-9
 #: Plans made ahead per quiet frame for goal commands whose start is already known (see
 #: ``Director._plan_ahead``).
 PLANS_AHEAD = 1
+#: How many skipped commands the director keeps (for tests and tools; a show runs for hours).
+SKIPPED_KEPT = 256
 
 
 @dataclass(frozen=True)
@@ -169,8 +171,10 @@ class Director:
         self._busy: dict[tuple[int, str], float] = {}
         #: The hits' accents running on each lion (layered on the pose in ``advance``).
         self.accents = AccentState(self.lions)
-        #: Commands that came while their dancer was busy with an action of their kind.
-        self.skipped: list[ActionCommand] = []
+        #: The latest commands that came while their dancer was busy with an action of their
+        #: kind (the newest ``SKIPPED_KEPT``; ``skipped_count`` counts them all).
+        self.skipped: deque[ActionCommand] = deque(maxlen=SKIPPED_KEPT)
+        self.skipped_count = 0
         if navigator is not None:
             for lion in range(self.lions):
                 record = navigator.replan(0.0, lion, self.places)
@@ -295,6 +299,7 @@ class Director:
                 # command that comes while one runs, or with a pad's at the same instant,
                 # gives way (pads play over a play)
                 self.skipped.append(cmd)
+                self.skipped_count += 1
                 continue
             taken.add(slot)
             if (
