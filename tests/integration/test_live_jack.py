@@ -12,13 +12,11 @@ import time
 from pathlib import Path
 
 import pytest
+from jack_sender import open_sender
 
 pytestmark = pytest.mark.integration
 
 REPO = Path(__file__).resolve().parents[2]
-
-
-API_NAMES = {"jack": "UNIX_JACK", "alsa": "LINUX_ALSA"}
 
 
 @pytest.fixture(params=["jack", "alsa"])
@@ -37,23 +35,6 @@ def start_show(env: dict[str, str], port: str, trace: Path, *extra: str,
          "--virtual", port, "--trace", str(trace), *extra],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
-
-
-def open_sender(port: str, api: str = "jack"):  # type: ignore[no-untyped-def]
-    import rtmidi
-
-    out = rtmidi.MidiOut(getattr(rtmidi, f"API_{API_NAMES[api]}"), "rhycap-test-sender")
-    deadline = time.monotonic() + 15
-    while True:
-        ports = out.get_ports()
-        hits = [i for i, p in enumerate(ports) if port in p]
-        if hits:
-            out.open_port(hits[0])
-            time.sleep(0.2)  # JACK makes the connection in its own time: a note sent at
-            return out  # once may find no port at the other end yet
-        if time.monotonic() > deadline:
-            raise AssertionError(f"the show's port {port} never appeared: {ports}")
-        time.sleep(0.1)
 
 
 def lines(trace: Path) -> list[dict]:

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from jack_sender import open_sender
 
 from rhycap_live.app import RunOptions, Show, run_plays
 from rhycap_live.core.conductor import HitRecord
@@ -264,8 +265,6 @@ def test_a_live_show_in_the_window_shows_its_port_and_takes_the_kit(
     import threading
     import time
 
-    import rtmidi
-
     from rhycap_live.formats.mapping import default_mapping
     from rhycap_live.live.show import LiveOptions, run_live
     from rhycap_live.show.window import ShowWindow
@@ -282,13 +281,7 @@ def test_a_live_show_in_the_window_shows_its_port_and_takes_the_kit(
         return Watching(show, (320, 200), visible=False, draw_rate=10.0)
 
     def kicks() -> None:
-        out = rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "rhycap-window-sender")
-        deadline = time.monotonic() + 15
-        while not any("rhy-window-kit" in p for p in out.get_ports()):
-            if time.monotonic() > deadline:
-                return
-            time.sleep(0.05)
-        out.open_port(next(i for i, p in enumerate(out.get_ports()) if "rhy-window-kit" in p))
+        out = open_sender("rhy-window-kit", client="rhycap-window-sender")
         time.sleep(0.5)
         for _ in range(4):
             out.send_message([0x99, 36, 100])
@@ -413,21 +406,13 @@ def test_a_slow_renderer_drops_draws_and_live_keeps_time(
     import threading
     import time
 
-    import rtmidi
-
     from rhycap_live.formats.mapping import default_mapping
     from rhycap_live.live.show import LiveOptions, run_live
 
     sent: list[float] = []
 
     def kicks() -> None:
-        out = rtmidi.MidiOut(rtmidi.API_UNIX_JACK, "rhycap-slow-sender")
-        deadline = time.monotonic() + 15
-        while not any("rhy-slow-kit" in p for p in out.get_ports()):
-            if time.monotonic() > deadline:
-                return
-            time.sleep(0.05)
-        out.open_port(next(i for i, p in enumerate(out.get_ports()) if "rhy-slow-kit" in p))
+        out = open_sender("rhy-slow-kit", client="rhycap-slow-sender")
         time.sleep(1.0)
         for _ in range(8):  # a step (0.6 s at 100 BPM) apart: the lion is free for each
             out.send_message([0x99, 36, 100])
