@@ -638,6 +638,11 @@ def cmd_bench(args: argparse.Namespace) -> int:
         from .bench import soak
 
         return soak.run(args.rest[1:])
+
+    if args.rest[:1] == ["record"]:  # --record's cost a frame late in a long show
+        from .bench import record
+
+        return record.run(args.rest[1:])
     return int(engine.run(list(args.rest)))
 
 

@@ -7,9 +7,11 @@ Channels are 1-16 as drummers count; a note-on with velocity 0 is a note-off.
 
 from __future__ import annotations
 
+import bisect
+import contextlib
 import io
-import math
 import os
+import struct
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -214,44 +216,155 @@ def write_midi(
     tempos: list[tuple[float, float]],
 ) -> None:
     """Write channel messages ``(t seconds, bytes)`` as a type 0 Standard MIDI File with the
-    tempo map ``(t, bpm)`` (first at 0), replacing ``path`` atomically: a temporary file in
-    the same folder, flushed to disk, then renamed over it. A reader never sees half a file.
-    """
-    path = Path(path)
-    track = mido.MidiTrack()
-    points = sorted(tempos) or [(0.0, 120.0)]
-    events: list[tuple[float, int, mido.Message | mido.MetaMessage]] = [
-        (t, 0, mido.MetaMessage("set_tempo", tempo=mido.bpm2tempo(bpm))) for t, bpm in points
-    ]
-    for t, data in messages:
-        try:
-            events.append((t, 1, mido.Message.from_bytes(list(data))))
-        except (ValueError, TypeError, IndexError):
-            continue  # a malformed message is not written (it was reported when it came)
-    events.sort(key=lambda e: (e[0], e[1]))
-    ticks_done = 0
-    for t, _, msg in events:
-        tick = _ticks(t, points)
-        msg.time = max(0, tick - ticks_done)
-        ticks_done += msg.time
-        track.append(msg)
-    midi = mido.MidiFile(type=0, ticks_per_beat=TICKS_PER_BEAT)
-    midi.tracks.append(track)
+    tempo map ``(t, bpm)`` (first at 0), replacing ``path`` atomically (``replace_file``).
+    Messages are placed in time order (those at one time as given), each tempo change
+    before the messages at its time; a malformed message is not written."""
+    encoder = TrackEncoder(tempos[:1] or [(0.0, DEFAULT_BPM)])
+    encoder.add(messages, tempos[1:])
+    replace_file(Path(path), encoder.file())
+
+
+def replace_file(path: Path, data: bytes) -> None:
+    """Replace ``path`` with ``data`` atomically: a temporary file in the same folder,
+    flushed to disk, then renamed over it, so a reader never sees half a file. On failure
+    (``OSError``, raised) the temporary file is removed and ``path`` is left as it was."""
     temp = path.with_name(f".{path.name}.tmp")
-    with temp.open("wb") as f:
-        midi.save(file=f)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(temp, path)
+    try:
+        with temp.open("wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(temp, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            temp.unlink()
+        raise
 
 
-def _ticks(t: float, tempos: list[tuple[float, float]]) -> int:
-    """Seconds -> ticks under the tempo map ``tempos`` (sorted, first at 0)."""
-    ticks = 0.0
-    for i, (start, bpm) in enumerate(tempos):
-        end = tempos[i + 1][0] if i + 1 < len(tempos) else math.inf
-        if t <= start:
-            break
-        span = min(t, end) - start
-        ticks += span * bpm / 60.0 * TICKS_PER_BEAT
-    return round(ticks)
+#: Bytes of a channel message by its status's high nibble (the status byte included).
+_CHANNEL_LENGTH = {0x8: 3, 0x9: 3, 0xA: 3, 0xB: 3, 0xC: 2, 0xD: 2, 0xE: 3}
+_END_OF_TRACK = b"\x00\xff\x2f\x00"
+
+
+def channel_bytes(data: tuple[int, ...]) -> bytes | None:
+    """The bytes of a well-formed channel message (status 0x80-0xEF and as many data bytes
+    as it takes, each 0-127), or None."""
+    if not data or not 0x80 <= data[0] < 0xF0 or len(data) != _CHANNEL_LENGTH[data[0] >> 4]:
+        return None
+    if not all(isinstance(b, int) and 0 <= b < 0x80 for b in data[1:]):
+        return None
+    return bytes(data)
+
+
+def _variable(n: int) -> bytes:
+    """``n`` >= 0 as a MIDI variable-length quantity."""
+    out = bytearray([n & 0x7F])
+    n >>= 7
+    while n:
+        out.append(0x80 | (n & 0x7F))
+        n >>= 7
+    return bytes(reversed(out))
+
+
+def _tempo_event(bpm: float) -> bytes:
+    """A set-tempo meta event's bytes (delta time not included), clamped to what a file
+    holds (1 to 2^24 - 1 microseconds per beat)."""
+    us = min(max(int(mido.bpm2tempo(bpm)), 1), 0xFFFFFF)
+    return b"\xff\x51\x03" + us.to_bytes(3, "big")
+
+
+#: An encoded event: its place ``(t seconds, 0 tempo | 1 message, order given)``, its bytes
+#: (delta time not included), where it starts in the track and the ticks before it.
+_Encoded = tuple[tuple[float, int, int], bytes, int, int]
+
+
+class TrackEncoder:
+    """The one track of a type 0 Standard MIDI File, encoded as events come: ``add`` costs
+    the new events, not the whole track, so a show's file can be saved every second.
+
+    An event placed before events already encoded (a tempo change noted from a tap's time,
+    a late message) re-encodes the track from that place: the bytes are those the events
+    all given at once would make. Only the last ``HORIZON`` seconds (before the latest
+    event) stay open to that: an event placed earlier goes at the start of that window,
+    a tempo change earlier moves only the events in it.
+    """
+
+    #: How far back (seconds before the latest event) the track can still be re-encoded.
+    HORIZON = 60.0
+
+    def __init__(self, tempos: list[tuple[float, float]]) -> None:
+        """``tempos``: the tempo map's start (its first change at 0, BPM)."""
+        self.body = bytearray()
+        self._ticks_done = 0
+        self._starts: list[float] = []  # the tempo map: starts (seconds), BPM, ticks there
+        self._bpms: list[float] = []
+        self._prefix: list[float] = []
+        self._open: list[_Encoded] = []  # the events still open to re-encoding, in order
+        self._messages = 0
+        self._tempos = 0
+        self.add([], tempos)
+
+    def add(
+        self, messages: list[tuple[float, tuple[int, ...]]], tempos: list[tuple[float, float]]
+    ) -> None:
+        """Encode channel messages ``(t seconds, bytes)`` and tempo changes ``(t, bpm)``
+        (each tempo change before the messages at its time; a malformed message is left
+        out)."""
+        new: list[tuple[tuple[float, int, int], bytes]] = []
+        for t, bpm in tempos:
+            self._tempo_map(t, bpm)
+            new.append(((t, 0, self._tempos), _tempo_event(bpm)))
+            self._tempos += 1
+        for t, data in messages:
+            raw = channel_bytes(data)
+            if raw is not None:
+                new.append(((t, 1, self._messages), raw))
+            self._messages += 1
+        if not new:
+            return
+        new.sort(key=lambda e: e[0])
+        at = bisect.bisect_left(self._open, new[0][0], key=lambda e: e[0])
+        if at < len(self._open):  # placed before encoded events: re-encode from there
+            _, _, offset, self._ticks_done = self._open[at]
+            del self.body[offset:]
+            new = sorted(new + [(key, raw) for key, raw, _, _ in self._open[at:]])
+            del self._open[at:]
+        for key, raw in new:
+            tick = max(self._ticks_done, self._ticks(key[0]))
+            self._open.append((key, raw, len(self.body), self._ticks_done))
+            self.body += _variable(tick - self._ticks_done)
+            self.body += raw
+            self._ticks_done = tick
+        self._close_old()
+
+    def file(self) -> bytes:
+        """The whole file as encoded so far (header, track, end of track)."""
+        size = len(self.body) + len(_END_OF_TRACK)
+        header = b"MThd" + struct.pack(">IHHH", 6, 0, 1, TICKS_PER_BEAT)
+        return b"".join((header, b"MTrk", size.to_bytes(4, "big"), self.body, _END_OF_TRACK))
+
+    def _tempo_map(self, t: float, bpm: float) -> None:
+        """Put ``(t, bpm)`` in the tempo map (after the changes at the same time)."""
+        at = bisect.bisect_right(self._starts, t)
+        self._starts.insert(at, t)
+        self._bpms.insert(at, bpm)
+        self._prefix.insert(at, 0.0)
+        for i in range(max(at, 1), len(self._starts)):
+            span = self._starts[i] - self._starts[i - 1]
+            self._prefix[i] = self._prefix[i - 1] + span * self._bpms[i - 1] / 60.0 * TICKS_PER_BEAT
+
+    def _ticks(self, t: float) -> int:
+        """Seconds -> ticks under the tempo map (each change's span summed in order)."""
+        i = bisect.bisect_left(self._starts, t) - 1  # the last change before t
+        if i < 0:
+            return 0
+        span = t - self._starts[i]
+        return round(self._prefix[i] + span * self._bpms[i] / 60.0 * TICKS_PER_BEAT)
+
+    def _close_old(self) -> None:
+        """Forget the events more than ``HORIZON`` before the latest (once they are twice
+        that many, so the forgetting costs nothing a frame on average)."""
+        latest = self._open[-1][0][0]
+        if latest - self._open[0][0][0] > 2 * self.HORIZON:
+            keep = bisect.bisect_left(self._open, latest - self.HORIZON, key=lambda e: e[0][0])
+            del self._open[:keep]

@@ -3,9 +3,11 @@
 Each message is appended to a journal as it comes (``FILE.mid.journal``, JSON Lines, written
 line by line, so a ``kill -9`` loses at most the line being written), and the Standard MIDI
 File itself is rewritten atomically (temporary file, then rename) at least every second and
-at the end. After a crash the SMF on disk is valid and holds everything up to a second
-before it; ``rhycap-live recover FILE.mid`` rebuilds the rest from the journal (a damaged
-line is skipped and reported, the rest recovered).
+at the end, by a thread of its own (the track encoded as messages come, so a save costs
+the frame loop only the messages since the last one). After a crash the SMF on disk is
+valid and holds everything up to a second before it; ``rhycap-live recover FILE.mid``
+rebuilds the rest from the journal (a damaged line is skipped and reported, the rest
+recovered).
 
 Journal lines: a header ``{"format":"rhycap-journal","version":1}``, then
 ``{"t":s,"port":name,"raw":[bytes]}`` per message and ``{"t":s,"bpm":b}`` per tempo change.
@@ -21,7 +23,8 @@ from typing import IO, Any, TypeGuard
 
 from ..core.events import MidiEvent
 from ..formats.errors import MidiFileError
-from ..formats.smf import write_midi
+from ..formats.smf import TrackEncoder, replace_file, write_midi
+from .file_writer import FileWriter
 
 #: The SMF on disk is rewritten at least this often, seconds.
 SAVE_EVERY = 1.0
@@ -33,26 +36,45 @@ def journal_path(path: Path) -> Path:
 
 
 class Recorder:
-    """Records a show to ``path`` (a ``.mid``) with its journal beside it."""
+    """Records a show to ``path`` (a ``.mid``) with its journal beside it.
+
+    The SMF's track is encoded as messages come (``TrackEncoder``: a save costs the
+    messages since the last one) and written by a ``FileWriter`` thread, so recording
+    costs a frame next to nothing however long the show. Trouble saving or journaling is
+    not raised (the show goes on, the journal or the SMF still holds the rest): it is
+    kept for ``problems``."""
 
     def __init__(self, path: Path, bpm: float) -> None:
         self.path = path
-        self.messages: list[tuple[float, tuple[int, ...]]] = []
         self.tempos: list[tuple[float, float]] = [(0.0, bpm)]
+        self._new: list[tuple[float, tuple[int, ...]]] = []  # not encoded yet
+        self._new_tempos: list[tuple[float, float]] = []
+        self._encoder = TrackEncoder(self.tempos)
         self._saved = -math.inf
+        self._journal_failing = False
+        self._problems: list[str] = []
         path.parent.mkdir(parents=True, exist_ok=True)
         self._journal: IO[str] = journal_path(path).open("w", encoding="utf-8", buffering=1)
         self._line({"format": JOURNAL_FORMAT, "version": 1})
         self._line({"t": 0.0, "bpm": bpm})
-        self.save()
+        replace_file(path, self._encoder.file())  # at once: a path that cannot be saved fails
+        self._writer = FileWriter(path)
 
     def _line(self, obj: dict[str, object]) -> None:
-        self._journal.write(json.dumps(obj, separators=(",", ":")) + "\n")
+        try:
+            self._journal.write(json.dumps(obj, separators=(",", ":")) + "\n")
+        except OSError as err:
+            if not self._journal_failing:
+                reason = err.strerror or str(err)
+                self._problems.append(f"cannot write {journal_path(self.path)}: {reason}")
+            self._journal_failing = True
+        else:
+            self._journal_failing = False
 
     def record(self, event: MidiEvent) -> None:
         """Keep a channel message (notes, controllers, program changes, ...)."""
         if event.raw and 0x80 <= event.raw[0] < 0xF0:
-            self.messages.append((event.t, event.raw))
+            self._new.append((event.t, event.raw))
             self._line({"t": round(event.t, 6), "port": event.port, "raw": list(event.raw)})
 
     def tempo(self, t: float, bpm: float) -> None:
@@ -61,19 +83,31 @@ class Recorder:
         t = max(t, self.tempos[-1][0])
         if abs(bpm - self.tempos[-1][1]) > 0.01:
             self.tempos.append((t, bpm))
+            self._new_tempos.append((t, bpm))
             self._line({"t": round(t, 6), "bpm": bpm})
 
     def tick(self, now: float) -> None:
-        """Rewrite the SMF if the last save is ``SAVE_EVERY`` old."""
+        """Save the SMF if the last save is ``SAVE_EVERY`` old."""
         if now - self._saved >= SAVE_EVERY:
             self.save(now)
 
     def save(self, now: float = 0.0) -> None:
-        write_midi(self.path, self.messages, self.tempos)
+        """Encode what came since the last save and hand the file to the writer thread."""
+        self._encoder.add(self._new, self._new_tempos)
+        self._new, self._new_tempos = [], []
+        self._writer.submit(self._encoder.file())
         self._saved = now
 
+    def problems(self) -> list[str]:
+        """Trouble saving the SMF or writing the journal since the last call, one line
+        each (said once, and again when it changes)."""
+        out, self._problems = self._problems + self._writer.problems(), []
+        return out
+
     def close(self) -> None:
+        """Save everything and wait for the file to be written; then close the journal."""
         self.save()
+        self._writer.close()
         self._journal.close()
 
 

@@ -23,7 +23,9 @@ from .recorder import Recorder
 class RecorderSink:
     """``--record``: every message the source polled for a frame, and the grid's tempo as it
     changes (from a tap's own time), kept crash-safe by ``Recorder``. Saved on close, also
-    when the run failed (a recording of a show is never dropped)."""
+    when the run failed (a recording of a show is never dropped). Trouble saving goes to
+    the conductor's messages, so the terminal and the window say it as they say a port's
+    (after the show, on stderr)."""
 
     name = "recorder"
 
@@ -38,9 +40,13 @@ class RecorderSink:
             self.recorder.record(event)
         self.recorder.tempo(conductor.tempo_since(t), conductor.bpm(t))
         self.recorder.tick(self.now())
+        for problem in self.recorder.problems():
+            conductor.messages.append(f"recording: {problem}")
 
     def close(self, failed: bool) -> None:
         self.recorder.close()
+        for problem in self.recorder.problems():
+            print(f"rhycap-live: recording: {problem}", file=sys.stderr, flush=True)
 
 
 class DrumsOutSink:
