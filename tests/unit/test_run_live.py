@@ -16,7 +16,7 @@ from rhycap_live.app import RunOptions, RunSummary, Show, View, ViewFactory, rep
 from rhycap_live.core.events import MidiEvent
 from rhycap_live.formats.mapping import default_mapping
 from rhycap_live.formats.smf import load_midi
-from rhycap_live.live.recorder import Recorder
+from rhycap_live.live.recorder import Recorder, journal_path
 from rhycap_live.live.show import LiveOptions, PortOpener, run_live
 from rhycap_live.run.clock import WallClock
 from rhycap_live.run.source import EventSource
@@ -175,3 +175,30 @@ def test_a_view_that_fails_to_open_closes_the_ports_and_makes_nothing(tmp_path: 
                  broken_view, opener, WallClock(time, time.sleep))  # fmt: skip
     assert ports[0].closed
     assert not record.exists() and not trace.exists()  # the view opens first
+
+
+def test_a_recording_that_cannot_be_saved_is_said_once_and_the_show_goes_on(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    record = tmp_path / "show.mid"
+
+    class Swapping(ManualTime):
+        """At 2 s of show the recording's path becomes a folder (as a mistaken ``mkdir``)."""
+
+        def sleep(self, seconds: float) -> None:
+            super().sleep(seconds)
+            if self.now >= 52.0 and not record.is_dir():
+                record.unlink()
+                record.mkdir()
+
+    time = Swapping()
+    opener, ports = fake_ports()
+    live = LiveOptions(virtual=("fake-kit",), record=record)
+    options = RunOptions(seconds=4.0)
+    summary = run_live(default_mapping(), None, options, live, None, opener,
+                       WallClock(time, time.sleep))  # fmt: skip
+    assert summary.frames == 241 and ports[0].closed
+    said = [line for line in capsys.readouterr().err.splitlines() if "recording:" in line]
+    assert said == [f"rhycap-live: recording: cannot save {record}: Is a directory"]
+    journal = [json.loads(line) for line in journal_path(record).read_text().splitlines()]
+    assert [tuple(line["raw"]) for line in journal if "raw" in line] == [r for _, r in SENDS]
