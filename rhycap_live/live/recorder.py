@@ -15,6 +15,7 @@ Journal lines: a header ``{"format":"rhycap-journal","version":1}``, then
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 from dataclasses import dataclass
@@ -108,7 +109,8 @@ class Recorder:
         """Save everything and wait for the file to be written; then close the journal."""
         self.save()
         self._writer.close()
-        self._journal.close()
+        with contextlib.suppress(OSError):  # the rest of a failing write: said (``_line``)
+            self._journal.close()
 
 
 @dataclass(frozen=True)

@@ -5,6 +5,7 @@ reported without stopping the show."""
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from pathlib import Path
@@ -14,6 +15,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from rhycap_live.cli import main
 from rhycap_live.core.events import MidiEvent
 from rhycap_live.formats.errors import MidiFileError
 from rhycap_live.formats.smf import TICKS_PER_BEAT, TrackEncoder, load_midi, write_midi
@@ -268,3 +270,30 @@ def test_trouble_saving_is_reported_once_and_the_recording_goes_on(
     assert _problems_after(recorder) == [f"{path} saved again"]
     recorder.close()
     assert len(load_midi(path).events) == 8 * 12  # nothing lost meanwhile
+
+
+def test_bench_record_after_an_hour_a_frame_costs_no_save(tmp_path: Path) -> None:
+    """``rhycap-live bench record``: an hour recorded, then frames with a save each second;
+    the whole file rewritten each second cost about 0.5 s a save here, the frame now a
+    fraction of a millisecond (the bounds leave room for a loaded machine)."""
+    out = tmp_path / "record.json"
+    assert main(["bench", "record", "--hours", "1", "--seconds", "3", "--json", str(out)]) == 0
+    res = json.loads(out.read_text())["record"]
+    assert res["frames"] == 180 and res["messages"] > 40_000
+    assert 0.0 <= res["p50_ms"] <= res["p99_ms"] <= res["max_ms"]
+    assert res["p99_ms"] < 5.0 and res["max_ms"] < 50.0
+
+
+def test_a_journal_that_cannot_be_written_is_said_once_and_the_smf_still_saved(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "show.mid"
+    journal_path(path).symlink_to("/dev/full")  # every write: no space left on device
+    recorder = Recorder(path, 120.0)
+    count = _groove(recorder, 0.0, 3.0)
+    recorder.save(3.0)
+    assert recorder.problems() == [f"cannot write {journal_path(path)}: No space left on device"]
+    _groove(recorder, 3.0, 1.0)
+    recorder.close()
+    assert recorder.problems() == []
+    assert len(load_midi(path).events) == count + 12
