@@ -53,6 +53,11 @@ _DUE_EPS = 1e-9
 #: ``Director._plan_ahead``).
 PLANS_AHEAD = 1
 
+#: A stance row's fan of avoiding steps (``Director._fans``): the candidates' facing and
+#: stride ``(K,)``, head and tail pelvises ``(K, 2)``, fit ``(K,)``; None when it has no
+#: stride (turning or arrived).
+_Fan = tuple[Array, Array, Array, Array, NDArray[np.bool_]] | None
+
 
 @dataclass(frozen=True)
 class Dancer:
@@ -388,23 +393,35 @@ class Director:
         if nav is not None:
             fit = nav.fits(np.concatenate([head_ctx.pelvis_target, tail_xz]))
             fit = fit[: len(lions)] & fit[len(lions) :]
-            changed = False
             origins = self.places.copy()  # lions not stepping now stand where they will be
             froms = np.stack([head_pose[:, [0, 2]], tail_pose[:, [0, 2]]], axis=1)  # (M, 2, 2)
             ends = np.stack([head_ctx.pelvis_target, tail_xz], axis=1)
-            clear = nav.clear_ahead(lions, froms, ends, self.places, origins)
-            for i, lion in enumerate(lions):
+            check = nav.step_check(lions, froms, ends, self.places)
+            pose = (head_pose, tail_pose, stance_leg, forms, e)
+            fans: dict[int, _Fan] = {}
+            done = 0  # rows before this have taken their places
+            changed = False
+            while True:
                 # lions earlier in this batch have already taken their places
-                end = ends[i]
-                if not (fit[i] and clear[i]):
-                    changed = True
-                    pose = (head_pose, tail_pose, stance_leg, forms, e)
-                    end = self._avoid(i, int(lion), pose, facing, stride, origins)
-                rows = [2 * lion, 2 * lion + 1]
+                blocked = np.flatnonzero(~(fit[done:] & check.clear[done:]))
+                upto = len(lions) if blocked.size == 0 else done + int(blocked[0])
+                rows = self._rows(lions[done:upto])
+                origins[rows] = froms[done:upto].reshape(-1, 2)
+                self.places[rows] = ends[done:upto].reshape(-1, 2)
+                if upto == len(lions):
+                    break
+                i = upto
+                if i not in fans:  # the fans of every row blocked now, in one batch
+                    todo = [int(r) for r in done + blocked if int(r) not in fans]
+                    fans.update(self._fans(todo, lions, pose, stride))
+                changed = True
+                end = self._avoid(i, int(lions[i]), pose, facing, stride, origins, fans[i])
+                rows = self._rows(lions[i : i + 1])
                 origins[rows] = froms[i]
                 self.places[rows] = end
                 if not np.array_equal(end, ends[i]):  # not as planned: check the rest again
-                    clear = nav.clear_ahead(lions, froms, ends, self.places, origins, i + 1)
+                    check.moved(i, end)
+                done = i + 1
             if changed:  # the blocked lions step aside or on the spot instead
                 head_ctx = lead()
                 tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)
@@ -422,6 +439,63 @@ class Director:
         )
         return head_ctx, tail_ctx
 
+    @staticmethod
+    def _rows(lions: NDArray[np.int_]) -> NDArray[np.int_]:
+        """The dancer rows ``(2 M,)`` of ``lions (M,)``: head, tail, head, tail, ..."""
+        return np.stack([2 * lions, 2 * lions + 1], axis=1).reshape(-1)
+
+    def _fans(
+        self,
+        todo: list[int],
+        lions: NDArray[np.int_],
+        pose: tuple[Array, Array, NDArray[np.int_], NDArray[np.int_], Array],
+        stride: Array,
+    ) -> dict[int, _Fan]:
+        """The navigator's fan of turned steps for each of the rows ``todo`` of a stance
+        batch (see :meth:`_avoid`), led in one batch: per row, ``K`` candidates' facing and
+        stride ``(K,)``, the head's and the tail's new pelvises ``(K, 2)`` and whether both
+        fit on the stage ``(K,)``. Rows turning or arriving (no stride) get None."""
+        nav = self.navigator
+        assert nav is not None
+        head_pose, tail_pose, stance_leg, forms, e = pose
+        out: dict[int, _Fan] = {i: None for i in todo if stride[i] <= 0.0}
+        moving = np.array([i for i in todo if stride[i] > 0.0], dtype=np.int_)
+        if moving.size == 0:
+            return out
+        turns = np.array(nav.FAN)
+        k = 2 * turns.size
+        yaw = head_pose[moving, kp.FACING]
+        # (R, K): the fan's turns at full stride, then at half stride
+        cand_facing = np.concatenate([yaw[:, None] + turns, yaw[:, None] + turns], axis=1)
+        full = np.broadcast_to(stride[moving][:, None], (moving.size, turns.size))
+        cand_stride = np.concatenate([full, 0.5 * full], axis=1)
+        rows = np.repeat(moving, k)
+        heads = 2 * lions[rows]
+        ctx = behaviours.lead(
+            self.body,
+            head_pose[rows],
+            stance_leg[rows],
+            forms[rows],
+            e[rows],
+            cand_facing.reshape(-1),
+            self._height_offset[heads],
+            self._pelvis_pitch[heads],
+            cand_stride.reshape(-1),
+        )
+        tails = self._tail_places(lions[rows], tail_pose[rows], ctx.pelvis_target)
+        fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
+        fit = fit[: rows.size] & fit[rows.size :]
+        for j, i in enumerate(moving.tolist()):
+            part = slice(j * k, (j + 1) * k)
+            out[i] = (
+                cand_facing[j],
+                cand_stride[j],
+                ctx.pelvis_target[part],
+                tails[part],
+                fit[part],
+            )
+        return out
+
     def _avoid(
         self,
         i: int,
@@ -430,10 +504,12 @@ class Director:
         facing: Array,
         stride: Array,
         origins: Array,
+        fan: _Fan,
     ) -> Array:
         """Local avoidance for row ``i`` (``lion``) of a stance batch whose planned step is
-        blocked: try the navigator's fan of turned steps (one batched lead), take the one it
-        chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot (stride 0).
+        blocked: of the navigator's fan of turned steps (``fan``, from :meth:`_fans`), take
+        the one it chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot
+        (stride 0).
         ``pose``: the batch's head and tail key poses, stance legs, forms and exaggerations
         (as :meth:`_step_contexts` has them).
         ``origins (N, 2)``: where the dancers' steps of this instant start (see
@@ -441,43 +517,19 @@ class Director:
         settle, ``(2, 2)``."""
         nav = self.navigator
         assert nav is not None
-        head_pose, tail_pose, stance_leg, forms, e = pose
+        head_pose, tail_pose = pose[0], pose[1]
         here = head_pose[i, [0, 2]], tail_pose[i, [0, 2]]
-        if stride[i] <= 0.0:  # turning or arrived: it stays where it is
+        if fan is None:  # turning or arrived: it stays where it is
             return np.stack(here)
-        yaw = float(head_pose[i, kp.FACING])
-        turns = np.array(nav.FAN)
-        k = 2 * turns.size
-        cand_facing = np.concatenate([yaw + turns, yaw + turns])
-        cand_stride = np.concatenate(
-            [np.full(turns.size, stride[i]), np.full(turns.size, 0.5 * stride[i])]
-        )
-        rows = np.full(k, i)
-        heads = np.full(k, 2 * lion)
-        ctx = behaviours.lead(
-            self.body,
-            head_pose[rows],
-            stance_leg[rows],
-            forms[rows],
-            e[rows],
-            cand_facing,
-            self._height_offset[heads],
-            self._pelvis_pitch[heads],
-            cand_stride,
-        )
-        lions = np.full(k, lion)
-        tails = self._tail_places(lions, tail_pose[rows], ctx.pelvis_target)
-        fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
-        pick = nav.choose(
-            lion, ctx.pelvis_target, tails, fit[:k] & fit[k:], here, self.places, origins
-        )
+        cand_facing, cand_stride, heads, tails, fit = fan
+        pick = nav.choose(lion, heads, tails, fit, here, self.places, origins)
         if pick < 0:
             stride[i] = 0.0
             nav.obstructed(lion, here[0])
             return np.stack(here)
         facing[i], stride[i] = cand_facing[pick], cand_stride[pick]
-        nav.obstructed(lion, ctx.pelvis_target[pick])
-        return np.stack([ctx.pelvis_target[pick], tails[pick]])
+        nav.obstructed(lion, heads[pick])
+        return np.stack([heads[pick], tails[pick]])
 
     def _tail_places(self, lions: NDArray[np.int_], tail_pose: Array, heads: Array) -> Array:
         """Where the tails settle ``(M, 2)``: the paper's following point behind the heads'

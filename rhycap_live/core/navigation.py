@@ -222,6 +222,80 @@ def trail_point(trail: Array, leader: Array, distance: float) -> Array | None:
     return None
 
 
+def approach(a0: Array, a1: Array, b0: Array, b1: Array) -> Array:
+    """Closest distance (metres, the broadcast shape without the last axis) between a point
+    moving straight from ``a0`` to ``a1`` and one moving from ``b0`` to ``b1`` in the same time
+    (``(..., 2)`` floor points, broadcast together)."""
+    # x and z apart: a reduction over an axis of two is slow in numpy
+    ax, az, bx, bz = a0[..., 0], a0[..., 1], b0[..., 0], b0[..., 1]
+    dx, dz = ax - bx, az - bz  # apart at the step's start
+    vx = (a1[..., 0] - ax) - (b1[..., 0] - bx)  # and its change over the step
+    vz = (a1[..., 1] - az) - (b1[..., 1] - bz)
+    speed = vx * vx + vz * vz
+    when = np.clip(-(dx * vx + dz * vz) / np.maximum(speed, 1e-18), 0.0, 1.0)
+    out: Array = np.hypot(dx + when * vx, dz + when * vz)  # closest within the step
+    return out
+
+
+class StepCheck:
+    """Whether each lion of a batch stepping in order at one instant keeps ``gap`` metres
+    (two dancer radii) from every dancer of the other lions over its whole step (see
+    ``Navigator.clear_of_lions``), kept up to date as the lions take their steps.
+
+    Row ``k`` (lion ``lions[k]``, its head and tail stepping from ``froms[k]`` to
+    ``ends[k]``, ``(M, 2, 2)``: row, head/tail, ``(x, z)``) is checked against the lions of
+    the rows before it stepping as they did (as planned unless :meth:`moved` says
+    otherwise) and every other dancer standing at ``places (N, 2)``. The closest approaches
+    of every row to every dancer are found once, as ``(M, 2, N)`` arrays, both for the
+    dancer standing and for it stepping as its row plans; a row that steps elsewhere
+    refreshes only its own two columns. So a troupe costs a few numpy calls per instant,
+    not a check per lion.
+
+    Attributes:
+        clear: ``(M,)`` the current verdict of every row (rows already taken keep theirs).
+    """
+
+    def __init__(
+        self, gap: float, lions: NDArray[np.int_], froms: Array, ends: Array, places: Array
+    ) -> None:
+        m, n = lions.shape[0], places.shape[0]
+        self.gap = gap
+        self.froms, self.ends = froms, ends
+        self.cols = np.stack([2 * lions, 2 * lions + 1], axis=1)  # (M, 2) dancer rows
+        row_of = np.full(n, -1, dtype=np.int64)  # batch row of each dancer (-1: not stepping)
+        row_of[self.cols] = np.arange(m)[:, None]
+        # every row against every dancer standing (N columns), then against the batch's
+        # dancers stepping as planned (2 M columns, heads then tails), in one call
+        b0 = np.concatenate([places, froms[:, 0], froms[:, 1]])[None, None]
+        b1 = np.concatenate([places, ends[:, 0], ends[:, 1]])[None, None]
+        both = approach(froms[:, :, None, :], ends[:, :, None, :], b0, b1)  # (M, 2, N + 2 M)
+        self._stand = both[:, :, :n]
+        self._stepped = self._stand.copy()  # the columns of batch dancers as they step
+        self._stepped[:, :, self.cols.T.reshape(-1)] = both[:, :, n:]
+        self._before = (row_of[None, :] >= 0) & (row_of[None, :] < np.arange(m)[:, None])
+        self._own = (np.arange(n)[None, :] // 2) == lions[:, None]  # (M, N)
+        self._m = m
+        self.clear = self._verdict(0)
+
+    def _verdict(self, first: int) -> NDArray[np.bool_]:
+        """``(M - first,)`` the verdicts of rows ``first..``."""
+        if first >= self._m:
+            return np.ones(0, dtype=np.bool_)
+        before = self._before[first:, None, :]
+        dist = np.where(before, self._stepped[first:], self._stand[first:])
+        dist[np.broadcast_to(self._own[first:, None, :], dist.shape)] = np.inf
+        out: NDArray[np.bool_] = dist.reshape(dist.shape[0], -1).min(axis=1) >= self.gap
+        return out
+
+    def moved(self, row: int, end: Array) -> None:
+        """Row ``row``'s dancers step to ``end (2, 2)`` instead of as planned: check the
+        rows after it again."""
+        a0, a1 = self.froms[row + 1 :, :, None, :], self.ends[row + 1 :, :, None, :]
+        b0, b1 = self.froms[row][None, None], end[None, None]  # (1, 1, 2, 2)
+        self._stepped[row + 1 :, :, self.cols[row]] = approach(a0, a1, b0, b1)
+        self.clear[row + 1 :] = self._verdict(row + 1)
+
+
 @dataclass(frozen=True)
 class PlanRecord:
     """A (re)plan as the trace reports it: ``path`` None with a ``reason`` when it failed."""
@@ -409,57 +483,18 @@ class Navigator:
             return np.ones(points.shape[0], dtype=np.bool_)
         a0 = points if start is None else start
         b0 = places if origins is None else origins
-        d0 = a0[:, None, :] - b0[others][None, :, :]  # (M, O, 2) apart at the step's start
-        dv = (points - a0)[:, None, :] - (places - b0)[others][None, :, :]  # and its change
-        speed = np.sum(dv * dv, axis=2)
-        when = np.clip(-np.sum(d0 * dv, axis=2) / np.maximum(speed, 1e-18), 0.0, 1.0)
-        gap = d0 + when[..., None] * dv  # closest approach within the step
-        out: NDArray[np.bool_] = np.min(np.hypot(gap[..., 0], gap[..., 1]), axis=1) >= (
-            2.0 * self.radius
+        gap = approach(
+            a0[:, None, :], points[:, None, :], b0[others][None, :, :], places[others][None]
         )
+        out: NDArray[np.bool_] = np.min(gap, axis=1) >= 2.0 * self.radius
         return out
 
-    def clear_ahead(
-        self,
-        lions: NDArray[np.int_],
-        froms: Array,
-        ends: Array,
-        places: Array,
-        origins: Array,
-        first: int = 0,
-    ) -> NDArray[np.bool_]:
-        """:meth:`clear_of_lions` for a whole batch of lions stepping in order at one
-        instant, in one vectorised check: ``(M,)`` for rows ``first..`` of ``lions (M,)``
-        (rows before ``first``: True), each lion's dancers stepping from ``froms`` to
-        ``ends`` (``(M, 2, 2)``: row, head/tail, ``(x, z)``) as planned. Row ``k`` is checked
-        as the loop would check it: lions of rows ``first..k-1`` step as planned, every
-        other dancer steps from ``origins`` to ``places (N, 2)`` (the rows already taken
-        are there). Recheck from the next row when a row does not step as planned."""
-        m, n = lions.shape[0], places.shape[0]
-        out = np.ones(m, dtype=np.bool_)
-        if first >= m:
-            return out
-        row_of = np.full(n, -1, dtype=np.int64)  # batch row of each dancer (-1: not stepping)
-        row_of[2 * lions] = np.arange(m)
-        row_of[2 * lions + 1] = np.arange(m)
-        start, end = origins.copy(), places.copy()
-        start[2 * lions], start[2 * lions + 1] = froms[:, 0], froms[:, 1]
-        end[2 * lions], end[2 * lions + 1] = ends[:, 0], ends[:, 1]
-        rows = np.arange(first, m)
-        planned = (row_of[None, :] >= first) & (row_of[None, :] < rows[:, None])  # (K, N)
-        b0 = np.where(planned[..., None], start[None], origins[None])  # (K, N, 2)
-        b1 = np.where(planned[..., None], end[None], places[None])
-        a0, a1 = froms[rows], ends[rows]  # (K, 2, 2)
-        d0 = a0[:, :, None, :] - b0[:, None, :, :]  # (K, 2, N, 2)
-        dv = (a1 - a0)[:, :, None, :] - (b1 - b0)[:, None, :, :]
-        speed = np.sum(dv * dv, axis=3)
-        when = np.clip(-np.sum(d0 * dv, axis=3) / np.maximum(speed, 1e-18), 0.0, 1.0)
-        gap = d0 + when[..., None] * dv
-        dist = np.hypot(gap[..., 0], gap[..., 1])  # (K, 2, N)
-        own = (np.arange(n)[None, :] // 2) == lions[rows][:, None]  # (K, N)
-        dist[np.broadcast_to(own[:, None, :], dist.shape)] = np.inf
-        out[first:] = dist.reshape(rows.size, -1).min(axis=1) >= 2.0 * self.radius
-        return out
+    def step_check(
+        self, lions: NDArray[np.int_], froms: Array, ends: Array, places: Array
+    ) -> StepCheck:
+        """The check of a batch of lions stepping in order at one instant (see
+        :class:`StepCheck`), every other dancer standing at ``places (N, 2)``."""
+        return StepCheck(2.0 * self.radius, lions, froms, ends, places)
 
     def choose(
         self,

@@ -7,6 +7,7 @@ towards +x). Shapes: ``points (M, 2)`` as ``(x, z)``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -82,10 +83,30 @@ Obstacle = Circle | Box | Polygon
 def obstacle_distance(obstacles: tuple[Obstacle, ...], points: Array) -> Array:
     """Distance ``(M,)`` from ``points (M, 2)`` to the nearest obstacle (negative inside one);
     ``inf`` when there are no obstacles."""
-    out = np.full(points.shape[0], np.inf)
-    for obstacle in obstacles:
-        out = np.minimum(out, obstacle.distance(points))
-    return out
+    return ObstacleTable(obstacles).distance(points)
+
+
+class ObstacleTable:
+    """A stage's obstacles made ready for many distance queries: the circles as one
+    ``(C, 3)`` table ``(x, z, r)`` checked in one batch (a stage of many discs costs a few
+    numpy calls, not a call per disc), the other shapes one by one."""
+
+    def __init__(self, obstacles: tuple[Obstacle, ...]) -> None:
+        circles = [o for o in obstacles if isinstance(o, Circle)]
+        self.circles = np.array([(c.x, c.z, c.r) for c in circles], dtype=np.float64)
+        self.others = tuple(o for o in obstacles if not isinstance(o, Circle))
+
+    def distance(self, points: Array) -> Array:
+        """:func:`obstacle_distance` of ``points (M, 2)``: ``(M,)`` metres."""
+        out = np.full(points.shape[0], np.inf)
+        if self.circles.shape[0]:
+            x, z, r = self.circles.T
+            # the same arithmetic per disc as ``Circle.distance``; the minimum is exact
+            each = np.hypot(points[:, 0, None] - x, points[:, 1, None] - z) - r  # (M, C)
+            out = np.minimum(out, each.min(axis=1))
+        for obstacle in self.others:
+            out = np.minimum(out, obstacle.distance(points))
+        return out
 
 
 @dataclass(frozen=True)
@@ -135,7 +156,9 @@ class Stage:
     def clearance(self, points: Array) -> Array:
         """Free room ``(M,)`` around ``points (M, 2)``: distance to the nearest obstacle or
         stage edge, metres (negative inside an obstacle or off the stage)."""
-        out: Array = np.minimum(
-            obstacle_distance(self.obstacles, points), self.edge_distance(points)
-        )
+        out: Array = np.minimum(self._table.distance(points), self.edge_distance(points))
         return out
+
+    @cached_property
+    def _table(self) -> ObstacleTable:
+        return ObstacleTable(self.obstacles)
