@@ -21,18 +21,38 @@ from .rotations import yaw_of
 Array = NDArray[np.float64]
 
 
-def _form_values(forms: NDArray[np.int_], e: Array) -> dict[str, Array]:
-    """Per-dancer values of each destination stance ``forms (M,)`` at exaggeration ``e``."""
-    names = ("width", "stride", "bias", "pelvis_height", "free_turnout")
-    out = {name: np.empty(forms.shape[0]) for name in names}
-    out["free_heel"] = np.empty(forms.shape[0])
-    out["body_turn"] = np.empty(forms.shape[0])
+_RANGED = ("width", "stride", "bias", "pelvis_height", "free_turnout")
+_FIXED = ("free_heel", "body_turn")
+
+
+def _stance_table() -> tuple[Array, Array, Array]:
+    """Each stance's ranged values, moderate ``(F, 5)`` and extreme minus moderate, and its
+    fixed values ``(F, 2)``, by form number (NaN rows: no such form)."""
+    size = max(STANCES) + 1
+    lo, span, fixed = (
+        np.full((size, 5), np.nan),
+        np.full((size, 5), np.nan),
+        np.full((size, 2), np.nan),
+    )
     for number, stance in STANCES.items():
-        rows = forms == number
-        for name in names:
-            out[name][rows] = lerp(getattr(stance, name), e[rows])
-        out["free_heel"][rows] = stance.free_heel
-        out["body_turn"][rows] = stance.body_turn
+        for j, name in enumerate(_RANGED):
+            moderate, extreme = getattr(stance, name)
+            lo[number, j], span[number, j] = moderate, extreme - moderate
+        fixed[number] = [getattr(stance, name) for name in _FIXED]
+    return lo, span, fixed
+
+
+#: ``_stance_table()``, made once: the arithmetic of ``forms.lerp``, looked up by form.
+_LO, _SPAN, _FIXED_VALUES = _stance_table()
+
+
+def _form_values(forms: NDArray[np.int_], e: Array) -> dict[str, Array]:
+    """Per-dancer values of each destination stance ``forms (M,)`` at exaggeration ``e``
+    (one table look-up for the batch, the same values as ``forms.lerp``)."""
+    ranged = _LO[forms] + _SPAN[forms] * e[:, None]
+    fixed = _FIXED_VALUES[forms]
+    out = {name: ranged[:, j] for j, name in enumerate(_RANGED)}
+    out.update({name: fixed[:, j] for j, name in enumerate(_FIXED)})
     return out
 
 
@@ -65,6 +85,11 @@ def advance(form: int, e: float) -> float:
     """How far (metres) a full step of stance ``form`` at exaggeration ``e`` moves the
     pelvis once the lion walks: by one stride (alternating legs)."""
     return float(lerp(STANCES[form].stride, e))
+
+
+def advances(form: int, e: Array) -> Array:
+    """:func:`advance` of a batch: ``(M,)`` metres for exaggerations ``e (M,)``."""
+    return lerp(STANCES[form].stride, e)
 
 
 def _context(

@@ -334,14 +334,11 @@ class Director:
         stride = np.ones(len(cmds))
         nav = self.navigator
         if nav is not None:
-            for i, lion in enumerate(lions):
-                if nav.wants_replan(int(lion), head_pose[i, [0, 2]]):
-                    record = nav.replan(t, int(lion), self.places)
-                    if record is not None:
-                        self._plans.append(record)
-                advance = behaviours.advance(to_form, float(e[i]))
-                steer = nav.steer(int(lion), head_pose[i, [0, 2]], float(facing[i]), advance)
-                facing[i], stride[i] = steer.facing, steer.stride
+            advance = behaviours.advances(to_form, e)
+            plans, facing, stride = nav.lead(
+                t, lions.tolist(), head_pose[:, [0, 2]], facing, advance, self.places
+            )
+            self._plans.extend(plans)
         head_ctx, tail_ctx = self._step_contexts(
             head_pose, tail_pose, stance_leg, forms, e, facing, stride, lions
         )
@@ -522,13 +519,13 @@ class Director:
         if fan is None:  # turning or arrived: it stays where it is
             return np.stack(here)
         cand_facing, cand_stride, heads, tails, fit = fan
-        pick = nav.choose(lion, heads, tails, fit, here, self.places, origins)
+        pick, value = nav.choose(lion, heads, tails, fit, here, self.places, origins)
         if pick < 0:
             stride[i] = 0.0
             nav.obstructed(lion, here[0])
             return np.stack(here)
         facing[i], stride[i] = cand_facing[pick], cand_stride[pick]
-        nav.obstructed(lion, heads[pick])
+        nav.obstructed(lion, heads[pick], value)
         return np.stack([heads[pick], tails[pick]])
 
     def _tail_places(self, lions: NDArray[np.int_], tail_pose: Array, heads: Array) -> Array:

@@ -182,19 +182,41 @@ def steer(
     """
     if goal is None:
         return Steer(facing, 1.0)
-    px, pz = float(pelvis[0]), float(pelvis[1])
-    tx, tz = float(goal[0]), float(goal[1])
+    lists = None
     if path is not None and len(path) >= 2:
-        points = path.tolist()
-        arcs = (_arclength(path) if arc is None else arc).tolist()
-        tx, tz = _point_at_xz(points, arcs, _nearest_xz(points, arcs, px, pz)[0] + LOOKAHEAD)
+        lists = path.tolist(), (_arclength(path) if arc is None else arc).tolist()
+    return _steer_xz(
+        lists, path is not None, goal, float(pelvis[0]), float(pelvis[1]), facing, advance
+    )
+
+
+def _steer_xz(
+    lists: tuple[list[list[float]], list[float]] | None,
+    has_path: bool,
+    goal: tuple[float, float],
+    px: float,
+    pz: float,
+    facing: float,
+    advance: float,
+    near: float | None = None,
+) -> Steer:
+    """:func:`steer` towards ``goal`` in plain floats: ``lists`` the path's waypoints and
+    arclengths as lists (None: no path of two points or more; ``has_path``: any path), the
+    pelvis at ``(px, pz)``; ``near`` the arclength of the path's point nearest the pelvis,
+    if known."""
+    tx, tz = float(goal[0]), float(goal[1])
+    if lists is not None:
+        points, arcs = lists
+        if near is None:
+            near = _nearest_xz(points, arcs, px, pz)[0]
+        tx, tz = _point_at_xz(points, arcs, near + LOOKAHEAD)
     to_goal = math.hypot(goal[0] - px, goal[1] - pz)
     dx, dz = tx - px, tz - pz
     if math.hypot(dx, dz) < 1e-6:
         return Steer(facing, 0.0)
     wanted = float(wrap_angle(math.atan2(dx, dz) - facing))
     turn = min(max(wanted, -MAX_TURN), MAX_TURN)
-    if path is None or abs(wanted) > TURN_ON_SPOT or to_goal < ARRIVAL:
+    if not has_path or abs(wanted) > TURN_ON_SPOT or to_goal < ARRIVAL:
         return Steer(facing + turn, 0.0)
     stride = min(max(to_goal / max(advance, 1e-6), 0.0), 1.0) * math.cos(turn)
     return Steer(facing + turn, stride)
@@ -362,6 +384,7 @@ class Navigator:
         self._best = [np.inf] * len(goals)  # lowest NF1 value at the head since the plan
         # plans made ahead: (lion, start, goal) -> plan (see ``plan_ahead``)
         self._ahead: dict[tuple[int, tuple[float, float], tuple[float, float]], PlanLike] = {}
+        self._path_lists: dict[int, tuple[Array, list[list[float]], list[float]]] = {}
         self.ahead_used = 0
         """How many plans made ahead (:meth:`plan_ahead`) a goal command has used."""
         for goal in goals:
@@ -460,6 +483,69 @@ class Navigator:
             return Steer(facing, 0.0)
         return steer(route.path, route.goal, pelvis, facing, advance, route.arc)
 
+    def lead(
+        self,
+        t: float,
+        lions: Sequence[int],
+        pelvis: Array,
+        facing: Array,
+        advance: Array,
+        places: Array,
+    ) -> tuple[list[PlanRecord], Array, Array]:
+        """Leading for the next steps of a batch of lions at ``t``, in order: each lion that
+        :meth:`wants_replan` is replanned from ``places (N, 2)``, then steered (see
+        :meth:`steer`) from its head dancer's pelvis ``pelvis (M, 2)`` and ``facing (M,)``,
+        a full stride moving it ``advance (M,)`` metres. Returns the plan records to trace
+        and the steps' facing and stride ``(M,)``. The same as calling those one by one,
+        with the paths' waypoints kept as lists and the nearest point of a path found once
+        for both checks."""
+        records: list[PlanRecord] = []
+        out_facing, out_stride = facing.copy(), np.empty(len(lions))
+        xz, yaws, fulls = pelvis.tolist(), facing.tolist(), advance.tolist()
+        for i, lion in enumerate(lions):
+            (px, pz), yaw = xz[i], yaws[i]
+            route = self.routes[lion]
+            near = None
+            if route.goal is None or route.arrived:
+                replan = False
+            elif self._blocked[lion] >= self.STUCK:
+                replan = True
+            elif route.path is None:
+                replan = (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
+            elif len(route.path) < 2:
+                replan = False
+            else:
+                lists = self._lists(lion)
+                near, gap = _nearest_xz(lists[0], lists[1], px, pz)
+                replan = gap > self.STRAY
+            if replan:
+                near = None
+                record = self.replan(t, lion, places)
+                if record is not None:
+                    records.append(record)
+            if route.arrived:
+                step = Steer(yaw, 0.0)
+            elif route.goal is None:
+                step = Steer(yaw, 1.0)
+            else:
+                path = route.path
+                lists = self._lists(lion) if path is not None and len(path) >= 2 else None
+                step = _steer_xz(lists, path is not None, route.goal, px, pz, yaw, fulls[i], near)
+            out_facing[i], out_stride[i] = step.facing, step.stride
+        return records, out_facing, out_stride
+
+    def _lists(self, lion: int) -> tuple[list[list[float]], list[float]]:
+        """``lion``'s path (two waypoints or more) and its arclengths as lists, kept while
+        the path is the same."""
+        route = self.routes[lion]
+        kept = self._path_lists.get(lion)
+        if kept is None or kept[0] is not route.path:
+            assert route.path is not None
+            arc = route.arc if route.arc is not None else _arclength(route.path)
+            kept = (route.path, route.path.tolist(), arc.tolist())
+            self._path_lists[lion] = kept
+        return kept[1], kept[2]
+
     def fits(self, points: Array) -> NDArray[np.bool_]:
         """``(M,)``: a dancer fits on the stage at each of ``points (M, 2)`` (one check)."""
         return self.planner.free(points)
@@ -505,13 +591,14 @@ class Navigator:
         here: tuple[Array, Array],
         places: Array,
         origins: Array,
-    ) -> int:
+    ) -> tuple[int, float | None]:
         """Local avoidance: of the candidate steps ``heads``/``tails (K, 2)`` (the dancers'
         new pelvises from ``here``, the head's and the tail's ``(2,)``; ``fit (K,)`` whether
         both fit on the stage), the one to take: among those clear of the other lions
         (stepping from ``origins`` to ``places``, see :meth:`clear_of_lions`), the lowest NF1
         value towards the goal at the head (ties: the first). -1 when none is clear (the
-        lion steps on the spot)."""
+        lion steps on the spot). Also returns the NF1 value at the chosen head when it was
+        looked up (for :meth:`obstructed`), else None."""
         k = heads.shape[0]
         starts = np.concatenate(
             [np.broadcast_to(here[0], (k, 2)), np.broadcast_to(here[1], (k, 2))]
@@ -519,25 +606,27 @@ class Navigator:
         clear = self.clear_of_lions(lion, np.concatenate([heads, tails]), places, starts, origins)
         ok = fit & clear[:k] & clear[k:]
         if not ok.any():
-            return -1
+            return -1, None
         goal = self.routes[lion].goal
         if goal is None:
-            return int(np.flatnonzero(ok)[0])
-        value = np.where(ok, self.planner.potential(goal, heads), np.inf)
-        if not np.isfinite(value).any():
-            return int(np.flatnonzero(ok)[0])
-        return int(np.argmin(value))
+            return int(np.flatnonzero(ok)[0]), None
+        potential = self.planner.potential(goal, heads)
+        value = np.where(ok, potential, np.inf)
+        pick = int(np.argmin(value)) if np.isfinite(value).any() else int(np.flatnonzero(ok)[0])
+        return pick, float(potential[pick])
 
-    def obstructed(self, lion: int, head: Array) -> None:
+    def obstructed(self, lion: int, head: Array, value: float | None = None) -> None:
         """Record that another lion was in the way of ``lion``'s planned step and where its
         head dancer goes instead (``head (2,)``): a step that brings it no nearer its goal
         (by ``PROGRESS`` of NF1 value) than it has been since its last plan counts towards
         ``STUCK``
-        (the greedy fan is caught in front of the other lion: a plan round it follows)."""
+        (the greedy fan is caught in front of the other lion: a plan round it follows).
+        ``value``: the NF1 value at ``head`` if known (:meth:`choose` looked it up)."""
         goal = self.routes[lion].goal
         if goal is None:
             return
-        value = float(self.planner.potential(goal, head[None, :])[0])
+        if value is None:
+            value = float(self.planner.potential(goal, head[None, :])[0])
         if value < self._best[lion] - self.PROGRESS:
             self._best[lion] = value
         else:
