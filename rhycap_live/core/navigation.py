@@ -515,8 +515,8 @@ class Navigator:
             elif len(route.path) < 2:
                 replan = False
             else:
-                lists = self._lists(lion)
-                near, gap = _nearest_xz(lists[0], lists[1], px, pz)
+                points, arcs = self._lists(lion)
+                near, gap = _nearest_xz(points, arcs, px, pz)
                 replan = gap > self.STRAY
             if replan:
                 near = None
@@ -529,8 +529,8 @@ class Navigator:
                 step = Steer(yaw, 1.0)
             else:
                 path = route.path
-                lists = self._lists(lion) if path is not None and len(path) >= 2 else None
-                step = _steer_xz(lists, path is not None, route.goal, px, pz, yaw, fulls[i], near)
+                kept = self._lists(lion) if path is not None and len(path) >= 2 else None
+                step = _steer_xz(kept, path is not None, route.goal, px, pz, yaw, fulls[i], near)
             out_facing[i], out_stride[i] = step.facing, step.stride
         return records, out_facing, out_stride
 
