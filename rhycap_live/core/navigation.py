@@ -228,20 +228,28 @@ def trail_point(trail: Array, leader: Array, distance: float) -> Array | None:
     short. Used when the paper's following would put the tail inside an obstacle: the tail
     then stands where the head has already been."""
     points = np.vstack([trail, leader[None, :]])
-    for k in range(len(points) - 1, 0, -1):
-        a, b = points[k], points[k - 1]  # walk from a back to b
-        da = np.linalg.norm(a - leader)
-        db = np.linalg.norm(b - leader)
-        if da <= distance <= db:
-            # solve |a + t (b - a) - leader| = distance for t in [0, 1]
-            d = b - a
-            f = a - leader
-            qa, qb, qc = d @ d, 2 * f @ d, f @ f - distance * distance
-            disc = max(qb * qb - 4 * qa * qc, 0.0)
-            t = (-qb + np.sqrt(disc)) / (2 * qa) if qa > 0 else 0.0
-            out: Array = a + float(np.clip(t, 0.0, 1.0)) * d
-            return out
-    return None
+    # Every point's distance from the leader in one call; only the points within a hair of
+    # ``distance`` (where the call's rounding could differ from a point's own norm) are
+    # measured one by one, so every comparison below comes out as the walk's would.
+    off = points - leader
+    dist = np.hypot(off[:, 0], off[:, 1])
+    for j in np.flatnonzero(np.abs(dist - distance) <= 1e-9 * (1.0 + distance)):
+        dist[j] = np.linalg.norm(off[j])
+    inside, outside = dist <= distance, dist >= distance
+    # walking from point k back to point k - 1, newest first
+    hits = np.flatnonzero(inside[1:] & outside[:-1])
+    if hits.size == 0:
+        return None
+    k = int(hits[-1]) + 1
+    a, b = points[k], points[k - 1]
+    # solve |a + t (b - a) - leader| = distance for t in [0, 1]
+    d = b - a
+    f = a - leader
+    qa, qb, qc = d @ d, 2 * f @ d, f @ f - distance * distance
+    disc = max(qb * qb - 4 * qa * qc, 0.0)
+    t = (-qb + np.sqrt(disc)) / (2 * qa) if qa > 0 else 0.0
+    out: Array = a + float(np.clip(t, 0.0, 1.0)) * d
+    return out
 
 
 def approach(a0: Array, a1: Array, b0: Array, b1: Array) -> Array:
@@ -640,15 +648,17 @@ class Navigator:
         ``distance`` from ``heads (M, 2)``."""
         out = tails.copy()
         fit = self.fits(tails)
-        for i in np.flatnonzero(~fit):
-            trail = self.routes[lions[int(i)]].trail
+        found = []  # rows given a trail point, to check in one call
+        for i in np.flatnonzero(~fit).tolist():
+            trail = self.routes[lions[i]].trail
             point = None
             if trail:
                 point = trail_point(np.asarray(trail, dtype=np.float64), heads[i], distance)
-            if point is not None and bool(self.fits(point[None, :])[0]):
-                out[i] = point
-            else:
-                out[i] = np.nan
+            out[i] = np.nan if point is None else point
+            if point is not None:
+                found.append(i)
+        if found:
+            out[np.array(found)[~self.fits(out[found])]] = np.nan
         return out
 
     def stepped(self, lion: int, head: Array) -> bool:
