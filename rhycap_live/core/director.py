@@ -16,6 +16,7 @@ accent (``core.accent``) is layered on the pose from the hit's own time, not qua
 from __future__ import annotations
 
 import heapq
+import math
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
@@ -171,6 +172,7 @@ class Director:
         self._homes = [(s.x, s.z) for s in starts]
         self._plans: list[PlanRecord] = []
         self._goals_ahead: list[tuple[float, int, int, tuple[float, float]]] = []
+        self._period = 0.0  # seconds between the last two frames (for ``_plan_ahead``)
         self._busy: dict[tuple[int, str], float] = {}
         #: The hits' accents running on each lion (layered on the pose in ``advance``).
         self.accents = AccentState(self.lions)
@@ -219,6 +221,8 @@ class Director:
                 else:
                     batch.append(cmd)
             records.extend(self._start(t_cmd, batch))
+        if t > self.t:
+            self._period = t - self.t
         self.t = t
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
@@ -244,7 +248,8 @@ class Director:
         return replace(poses, face=face)
 
     def _plan_ahead(self, t: float) -> None:
-        """In a frame that started nothing, plan up to ``PLANS_AHEAD`` of the queued goal
+        """In a frame that started nothing, plan ``PLANS_AHEAD`` (or more, when more are
+        ready than quiet frames are left before them) of the queued goal
         commands (absolute goals) whose lion cannot start a step before them (the goal is
         due by the end of its current step), so its start is known: where that step ends.
         ``Navigator.set_goal`` then takes the plan made ahead if its start and goal are the
@@ -257,12 +262,22 @@ class Director:
             heapq.heappop(ahead)
         if nav is None or not ahead:
             return
+        ready = [
+            (t_goal, lion, goal)
+            for t_goal, _, lion, goal in sorted(ahead)
+            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS
+            and not nav.planned_ahead(lion, self.places, goal)
+        ]
         budget = PLANS_AHEAD
-        for t_goal, _, lion, goal in sorted(ahead):
+        if ready and self._period > 0.0:
+            # more goals ready than quiet frames left before the first of them (at the
+            # last frame rate): plan more per frame rather than leave one to the goal's frame
+            frames = max(1, math.ceil((ready[0][0] - t) / self._period - _DUE_EPS))
+            budget = max(budget, math.ceil(len(ready) / frames))
+        for _, lion, goal in ready:
             if budget <= 0:
                 break
-            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS:
-                budget -= nav.plan_ahead(lion, self.places, goal)
+            budget -= nav.plan_ahead(lion, self.places, goal)
 
     def busy_until(self, lion: int, kind: str) -> float:
         """When ``lion``'s current action of ``kind`` ends (seconds; -inf if none yet)."""

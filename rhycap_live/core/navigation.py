@@ -424,6 +424,12 @@ class Navigator:
                 out.append((x, z, self.radius))
         return out
 
+    def planned_ahead(self, lion: int, places: Array, goal: tuple[float, float]) -> bool:
+        """A plan of ``lion`` from where its head dancer's step ends (``places (N, 2)``) to
+        ``goal`` was made ahead and is kept (see :meth:`plan_ahead`)."""
+        start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
+        return (lion, start, goal) in self._ahead
+
     def plan_ahead(self, lion: int, places: Array, goal: tuple[float, float]) -> bool:
         """Plan ``lion`` from where its head dancer's step ends (``places (N, 2)``) to
         ``goal`` now, for a goal command due later (the director calls this in quiet
