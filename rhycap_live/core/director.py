@@ -269,7 +269,7 @@ class Director:
             and not nav.planned_ahead(lion, self.places, goal)
         ]
         budget = PLANS_AHEAD
-        if ready and self._period > 0.0:
+        if ready and budget > 0 and self._period > 0.0:
             # more goals ready than quiet frames left before the first of them (at the
             # last frame rate): plan more per frame rather than leave one to the goal's frame
             frames = max(1, math.ceil((ready[0][0] - t) / self._period - _DUE_EPS))
