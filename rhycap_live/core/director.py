@@ -343,8 +343,7 @@ class Director:
         e = _exaggerations(cmds)
         stance_leg = np.array([kp.RIGHT if c.code.side == 1 else kp.LEFT for c in cmds])
         forms = np.full(len(cmds), to_form)
-        head_pose = self._lower.sample(t, heads)
-        tail_pose = self._lower.sample(t, tails)
+        head_pose, tail_pose = np.split(self._lower.sample(t, np.concatenate([heads, tails])), 2)
         facing = head_pose[:, kp.FACING].copy()
         stride = np.ones(len(cmds))
         nav = self.navigator

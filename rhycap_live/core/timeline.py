@@ -77,11 +77,11 @@ class TimelineBatch:
     def sample(self, t: float, rows: Array | None = None) -> Array:
         """Values ``(n, dim)`` (or of ``rows`` only) at time ``t`` seconds."""
         times = self.times if rows is None else self.times[rows]
-        values = self.values if rows is None else self.values[rows]
-        tangents = self.tangents if rows is None else self.tangents[rows]
         idx = np.clip(np.sum(times <= t, axis=1) - 1, 0, self.max_keys - 2)
-        r = np.arange(times.shape[0])
-        t0, t1 = times[r, idx], times[r, idx + 1]
+        # the two keys of each row picked straight from the tables (no copy of the rows)
+        r = np.arange(times.shape[0]) if rows is None else np.asarray(rows)
+        values, tangents = self.values, self.tangents
+        t0, t1 = self.times[r, idx], self.times[r, idx + 1]
         h = t1 - t0
         span = h > 0
         u = np.where(span, np.clip((t - t0) / np.where(span, h, 1.0), 0.0, 1.0), 1.0)
