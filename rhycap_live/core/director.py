@@ -32,7 +32,14 @@ from .body import Body, adult
 from .commands import AccentCommand, ActionCommand, Command, GoalCommand
 from .navigation import DEFAULT_FINALE, Navigator, PlanRecord
 from .pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseBatch, PoseSolver
-from .posers import GESTURE_POSERS, STANCE_POSERS, GestureContext, StepContext, join_contexts
+from .posers import (
+    GESTURE_POSERS,
+    STANCE_POSERS,
+    GestureContext,
+    StepContext,
+    join_contexts,
+    take_rows,
+)
 from .rhythm import action_seconds, anticipation_seconds, effective_exaggeration, key_times
 from .rotations import facing_of
 from .script import ScriptAction
@@ -54,10 +61,24 @@ _DUE_EPS = 1e-9
 #: ``Director._plan_ahead``).
 PLANS_AHEAD = 1
 
-#: A stance row's fan of avoiding steps (``Director._fans``): the candidates' facing and
-#: stride ``(K,)``, head and tail pelvises ``(K, 2)``, fit ``(K,)``; None when it has no
-#: stride (turning or arrived).
-_Fan = tuple[Array, Array, Array, Array, NDArray[np.bool_]] | None
+
+@dataclass(frozen=True)
+class _Fan:
+    """A stance row's fan of avoiding steps (``Director._fans``): the ``K`` candidates'
+    facing and stride ``(K,)``, head and tail pelvises ``(K, 2)`` and fit ``(K,)``; the
+    batch's step contexts ``ctx`` they were led in, the candidates at rows
+    ``first..first + K`` of it and the row's step on the spot at row ``spot``, with its
+    tail at ``spot_tail (2,)``."""
+
+    facing: Array
+    stride: Array
+    heads: Array
+    tails: Array
+    fit: NDArray[np.bool_]
+    ctx: StepContext
+    first: int
+    spot: int
+    spot_tail: Array
 
 
 @dataclass(frozen=True)
@@ -409,9 +430,9 @@ class Director:
             ends = np.stack([head_ctx.pelvis_target, tail_xz], axis=1)
             check = nav.step_check(lions, froms, ends, self.places)
             pose = (head_pose, tail_pose, stance_leg, forms, e)
-            fans: dict[int, _Fan] = {}
+            fans: dict[int, _Fan | None] = {}
+            taken: list[tuple[int, _Fan, int]] = []  # rows stepping otherwise: fan, ctx row
             done = 0  # rows before this have taken their places
-            changed = False
             while True:
                 # lions earlier in this batch have already taken their places
                 blocked = np.flatnonzero(~(fit[done:] & check.clear[done:]))
@@ -424,18 +445,27 @@ class Director:
                 i = upto
                 if i not in fans:  # the fans of every row blocked now, in one batch
                     todo = [int(r) for r in done + blocked if int(r) not in fans]
-                    fans.update(self._fans(todo, lions, pose, stride))
-                changed = True
-                end = self._avoid(i, int(lions[i]), pose, facing, stride, origins, fans[i])
+                    fans.update(self._fans(todo, lions, pose, facing, stride))
+                fan = fans[i]
+                end, pick = self._avoid(i, int(lions[i]), pose, facing, stride, origins, fan)
+                if fan is not None:
+                    taken.append((i, fan, fan.spot if pick < 0 else fan.first + pick))
                 rows = self._rows(lions[i : i + 1])
                 origins[rows] = froms[i]
                 self.places[rows] = end
                 if not np.array_equal(end, ends[i]):  # not as planned: check the rest again
                     check.moved(i, end)
                 done = i + 1
-            if changed:  # the blocked lions step aside or on the spot instead
-                head_ctx = lead()
-                tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)
+            # the blocked lions step aside or on the spot instead: their rows of the fans'
+            # contexts (led row by row, so the same as leading the batch again)
+            for fan_ctx in {id(f.ctx): f.ctx for _, f, _ in taken}.values():
+                mine = [(i, f, r) for i, f, r in taken if f.ctx is fan_ctx]
+                dst = np.array([i for i, _, _ in mine])
+                head_ctx = take_rows(head_ctx, dst, fan_ctx, np.array([r for _, _, r in mine]))
+                tail_xz = tail_xz.copy()
+                tail_xz[dst] = [
+                    f.spot_tail if r == f.spot else f.tails[r - f.first] for _, f, r in mine
+                ]
         tail_ctx = behaviours.follow(
             self.body,
             tail_pose,
@@ -460,27 +490,29 @@ class Director:
         todo: list[int],
         lions: NDArray[np.int_],
         pose: tuple[Array, Array, NDArray[np.int_], NDArray[np.int_], Array],
+        facing: Array,
         stride: Array,
-    ) -> dict[int, _Fan]:
+    ) -> dict[int, _Fan | None]:
         """The navigator's fan of turned steps for each of the rows ``todo`` of a stance
-        batch (see :meth:`_avoid`), led in one batch: per row, ``K`` candidates' facing and
-        stride ``(K,)``, the head's and the tail's new pelvises ``(K, 2)`` and whether both
-        fit on the stage ``(K,)``. Rows turning or arriving (no stride) get None."""
+        batch (see :meth:`_avoid`), and each row's step on the spot, led in one batch.
+        Rows turning or arriving (no stride) get None."""
         nav = self.navigator
         assert nav is not None
         head_pose, tail_pose, stance_leg, forms, e = pose
-        out: dict[int, _Fan] = {i: None for i in todo if stride[i] <= 0.0}
+        out: dict[int, _Fan | None] = {i: None for i in todo if stride[i] <= 0.0}
         moving = np.array([i for i in todo if stride[i] > 0.0], dtype=np.int_)
         if moving.size == 0:
             return out
         turns = np.array(nav.FAN)
         k = 2 * turns.size
+        r = moving.size
         yaw = head_pose[moving, kp.FACING]
         # (R, K): the fan's turns at full stride, then at half stride
         cand_facing = np.concatenate([yaw[:, None] + turns, yaw[:, None] + turns], axis=1)
-        full = np.broadcast_to(stride[moving][:, None], (moving.size, turns.size))
+        full = np.broadcast_to(stride[moving][:, None], (r, turns.size))
         cand_stride = np.concatenate([full, 0.5 * full], axis=1)
-        rows = np.repeat(moving, k)
+        # then each row's step on the spot (stride 0, its planned facing)
+        rows = np.concatenate([np.repeat(moving, k), moving])
         heads = 2 * lions[rows]
         ctx = behaviours.lead(
             self.body,
@@ -488,22 +520,26 @@ class Director:
             stance_leg[rows],
             forms[rows],
             e[rows],
-            cand_facing.reshape(-1),
+            np.concatenate([cand_facing.reshape(-1), facing[moving]]),
             self._height_offset[heads],
             self._pelvis_pitch[heads],
-            cand_stride.reshape(-1),
+            np.concatenate([cand_stride.reshape(-1), np.zeros(r)]),
         )
         tails = self._tail_places(lions[rows], tail_pose[rows], ctx.pelvis_target)
         fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
         fit = fit[: rows.size] & fit[rows.size :]
         for j, i in enumerate(moving.tolist()):
             part = slice(j * k, (j + 1) * k)
-            out[i] = (
+            out[i] = _Fan(
                 cand_facing[j],
                 cand_stride[j],
                 ctx.pelvis_target[part],
                 tails[part],
                 fit[part],
+                ctx,
+                j * k,
+                r * k + j,
+                tails[r * k + j],
             )
         return out
 
@@ -515,8 +551,8 @@ class Director:
         facing: Array,
         stride: Array,
         origins: Array,
-        fan: _Fan,
-    ) -> Array:
+        fan: _Fan | None,
+    ) -> tuple[Array, int]:
         """Local avoidance for row ``i`` (``lion``) of a stance batch whose planned step is
         blocked: of the navigator's fan of turned steps (``fan``, from :meth:`_fans`), take
         the one it chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot
@@ -525,22 +561,21 @@ class Director:
         (as :meth:`_step_contexts` has them).
         ``origins (N, 2)``: where the dancers' steps of this instant start (see
         ``Navigator.clear_of_lions``). Returns where the head's and the tail's pelvises
-        settle, ``(2, 2)``."""
+        settle, ``(2, 2)``, and the candidate taken (-1: on the spot)."""
         nav = self.navigator
         assert nav is not None
         head_pose, tail_pose = pose[0], pose[1]
         here = head_pose[i, [0, 2]], tail_pose[i, [0, 2]]
         if fan is None:  # turning or arrived: it stays where it is
-            return np.stack(here)
-        cand_facing, cand_stride, heads, tails, fit = fan
-        pick, value = nav.choose(lion, heads, tails, fit, here, self.places, origins)
+            return np.stack(here), -1
+        pick, value = nav.choose(lion, fan.heads, fan.tails, fan.fit, here, self.places, origins)
         if pick < 0:
             stride[i] = 0.0
             nav.obstructed(lion, here[0])
-            return np.stack(here)
-        facing[i], stride[i] = cand_facing[pick], cand_stride[pick]
-        nav.obstructed(lion, heads[pick], value)
-        return np.stack([heads[pick], tails[pick]])
+            return np.stack(here), -1
+        facing[i], stride[i] = fan.facing[pick], fan.stride[pick]
+        nav.obstructed(lion, fan.heads[pick], value)
+        return np.stack([fan.heads[pick], fan.tails[pick]]), pick
 
     def _tail_places(self, lions: NDArray[np.int_], tail_pose: Array, heads: Array) -> Array:
         """Where the tails settle ``(M, 2)``: the paper's following point behind the heads'

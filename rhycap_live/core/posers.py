@@ -27,7 +27,8 @@ moderate pose (e = 0) and an extreme one (e = 1) using the ranges in ``core.form
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -108,6 +109,33 @@ def join_contexts(first: StepContext, second: StepContext) -> StepContext:
         hip_offsets=f.hip_offsets,
         leg_reach=f.leg_reach,
         ankle_height=f.ankle_height,
+    )
+
+
+def take_rows(
+    ctx: StepContext, rows: NDArray[np.int_], other: StepContext, source: NDArray[np.int_]
+) -> StepContext:
+    """``ctx`` with its ``rows`` replaced by the rows ``source`` of ``other`` (a context of
+    the same body; a new context, ``ctx`` is not changed)."""
+
+    def put(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
+        out = a.copy()
+        out[rows] = b[source]
+        return out
+
+    c, o = ctx, other
+    return replace(
+        c,
+        free=put(c.free, o.free),
+        e=put(c.e, o.e),
+        facing=put(c.facing, o.facing),
+        free_target=put(c.free_target, o.free_target),
+        free_yaw=put(c.free_yaw, o.free_yaw),
+        free_pitch=put(c.free_pitch, o.free_pitch),
+        pelvis_target=put(c.pelvis_target, o.pelvis_target),
+        pelvis_height=put(c.pelvis_height, o.pelvis_height),
+        pelvis_yaw=put(c.pelvis_yaw, o.pelvis_yaw),
+        pelvis_pitch=put(c.pelvis_pitch, o.pelvis_pitch),
     )
 
 
