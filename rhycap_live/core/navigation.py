@@ -577,15 +577,12 @@ class Navigator:
         other lions stepping from ``origins`` to ``places`` (``(N, 2)``; None: standing at
         ``places``) over the whole step, both moving straight at their steady speed in the
         same time (a lion whose step is under way counts as standing where it ends)."""
-        others = np.ones(places.shape[0], dtype=np.bool_)
-        others[2 * lion : 2 * lion + 2] = False
-        if not others.any():
+        if places.shape[0] <= 2:  # no other lion
             return np.ones(points.shape[0], dtype=np.bool_)
         a0 = points if start is None else start
         b0 = places if origins is None else origins
-        gap = approach(
-            a0[:, None, :], points[:, None, :], b0[others][None, :, :], places[others][None]
-        )
+        gap = approach(a0[:, None, :], points[:, None, :], b0[None], places[None])  # (M, N)
+        gap[:, 2 * lion : 2 * lion + 2] = np.inf  # its own dancers
         out: NDArray[np.bool_] = np.min(gap, axis=1) >= 2.0 * self.radius
         return out
 

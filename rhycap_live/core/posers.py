@@ -181,16 +181,25 @@ def pelvis_height_cap(pose: Array, ctx: StepContext, feet: tuple[int, ...]) -> A
     The hip sits at ``pelvis + R(yaw, pitch) @ hip_offset``; with horizontal distance ``d``
     to its ankle, the hip may be at most ``sqrt(reach^2 - d^2)`` above it.
     """
-    rot = rot_y(pose[:, kp.PELVIS_YAW]) @ rot_x(ctx.pelvis_pitch)
     cap = np.full(pose.shape[0], np.inf)
+    for each in _foot_caps(pose, ctx, feet):
+        cap = np.minimum(cap, each)
+    return cap
+
+
+def _foot_caps(pose: Array, ctx: StepContext, feet: tuple[int, ...]) -> list[Array]:
+    """The highest pelvis ``(M,)`` for each listed foot alone (see :func:`pelvis_height_cap`;
+    the pelvis rotation made once for all of them)."""
+    rot = rot_y(pose[:, kp.PELVIS_YAW]) @ rot_x(ctx.pelvis_pitch)
     reach = 0.995 * ctx.leg_reach
+    out = []
     for index in feet:
         hip = rot @ ctx.hip_offsets[index]
         ankle = pose[:, kp.FOOT_BASE[index] : kp.FOOT_BASE[index] + 3]
         d = np.hypot(pose[:, 0] + hip[:, 0] - ankle[:, 0], pose[:, 2] + hip[:, 2] - ankle[:, 2])
         rise = np.sqrt(np.maximum(reach * reach - d * d, 0.0))
-        cap = np.minimum(cap, ankle[:, 1] + rise - hip[:, 1])
-    return cap
+        out.append(ankle[:, 1] + rise - hip[:, 1])
+    return out
 
 
 def _cap(pose: Array, ctx: StepContext, both: bool) -> Array:
@@ -198,7 +207,7 @@ def _cap(pose: Array, ctx: StepContext, both: bool) -> Array:
     if both:
         cap = pelvis_height_cap(pose, ctx, feet)
     else:
-        caps = np.stack([pelvis_height_cap(pose, ctx, (f,)) for f in feet], axis=1)
+        caps = np.stack(_foot_caps(pose, ctx, feet), axis=1)
         cap = caps[np.arange(pose.shape[0]), ctx.stance]
     out = pose.copy()
     # Feet too far apart for any height: keep a dancer's depth; IK flags the foot instead.
