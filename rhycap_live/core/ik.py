@@ -21,6 +21,7 @@ the result is never NaN.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +53,19 @@ class LimbChain:
     hinge_min: Array
     hinge_max: Array
     end_max: Array
+
+    @cached_property
+    def reach(self) -> tuple[Array, Array]:
+        """:func:`reach_range` of these limbs (made once)."""
+        return reach_range(self)
+
+    @cached_property
+    def rest_frame_t(self) -> Array:
+        """``(M, 3, 3)`` the transpose of each upper segment's rest frame (local ``-y``, the
+        bend direction, their cross product as columns), made once."""
+        local_a1 = np.broadcast_to(_DOWN, self.bend.shape)
+        local = np.stack([local_a1, self.bend, np.cross(local_a1, self.bend)], axis=-1)
+        return np.swapaxes(local, 1, 2)
 
 
 @dataclass(frozen=True)
@@ -131,7 +145,7 @@ def solve(
         swivel: ``(M,)`` or scalar extra turn of the elbow/knee about the root-target axis,
             radians, positive by the right-hand rule about root->target.
     """
-    lo, hi = reach_range(chain)
+    lo, hi = chain.reach
     d = target - root
     dist = np.linalg.norm(d, axis=1)
     down = parent_rot @ _DOWN
@@ -159,10 +173,8 @@ def solve(
     mid = root + a[:, None] * upper_dir
 
     # Upper segment frame: local (-y, bend, -y x bend) -> world (upper_dir, bend_dir, ...).
-    local_a1 = np.broadcast_to(_DOWN, chain.bend.shape)
-    local = np.stack([local_a1, chain.bend, np.cross(local_a1, chain.bend)], axis=-1)
     world = np.stack([upper_dir, bend_dir, np.cross(upper_dir, bend_dir)], axis=-1)
-    upper_rot = world @ np.swapaxes(local, 1, 2)
+    upper_rot = world @ chain.rest_frame_t
     hinge_rot = axis_angle(chain.hinge_axis, hinge)
     lower_rot = upper_rot @ hinge_rot
     lower_dir = lower_rot @ _DOWN

@@ -148,6 +148,11 @@ class PoseSolver:
         self.leaders = np.array(leaders, dtype=np.int_)
         self.carriers = self.leaders < 0
         self.hold_distance = hold_distance
+        # constant per troupe: made once, not every frame
+        self._pelvis_tilt = rot_x(self.pelvis_pitch)
+        self._lead = np.where(self.carriers, np.arange(self.n), self.leaders)
+        self._head_tilt = rot_x(self.head_pitch)
+        self._grips = np.where(self.carriers[:, None, None], HANDLES[None], BELT[None])
 
     def solve(self, lower: Array, upper: Array, bend: Array | None = None) -> PoseBatch:
         """Poses of all dancers from their key-pose vectors; ``bend (N,)`` (radians) bends a
@@ -156,12 +161,12 @@ class PoseSolver:
         body, n = self.body, self.n
         off = body.offsets
         yaw = lower[:, kp.PELVIS_YAW]
-        pelvis_rot = rot_y(yaw) @ rot_x(self.pelvis_pitch)
+        pelvis_rot = rot_y(yaw) @ self._pelvis_tilt
         root = lower[:, kp.PELVIS].copy()
 
         carry = self.carriers[:, None, None]
         az, el = upper[:, kp.AZIMUTH], upper[:, kp.ELEVATION]
-        lead = np.where(self.carriers, np.arange(n), self.leaders)
+        lead = self._lead
         # A follower leans in when the leader draws ahead and straightens when he comes
         # back, so that his hands keep hold of the belt.
         gap = np.hypot(*(lower[lead][:, [0, 2]] - lower[:, [0, 2]]).T)
@@ -171,7 +176,7 @@ class PoseSolver:
         chest_local = np.where(
             carry, rot_y(0.35 * az) @ rot_x(upper[:, kp.LEAN]), rot_x(self.chest_pitch + lean)
         )
-        head_local = np.where(carry, rot_y(0.3 * az) @ rot_x(-0.3 * el), rot_x(self.head_pitch))
+        head_local = np.where(carry, rot_y(0.3 * az) @ rot_x(-0.3 * el), self._head_tilt)
         chest_world = pelvis_rot @ chest_local
         chest_pos = root + pelvis_rot @ off[INDEX["chest"]]
         shoulder_mid = chest_pos + chest_world @ np.array([0.0, off[INDEX["l_shoulder"], 1], 0.0])
@@ -187,7 +192,7 @@ class PoseSolver:
         lead_rot = rot_y(lower[lead, kp.PELVIS_YAW])
         hold_centre = np.where(carry[:, :, 0], head_centre, lower[lead][:, kp.PELVIS])
         hold_rot = np.where(carry, head_rot, lead_rot)
-        grips = np.where(carry, HANDLES[None], BELT[None])
+        grips = self._grips
         hands = hold_centre[:, None, :] + np.einsum("nij,nkj->nki", hold_rot, grips)
         # A follower's hands point the way he reaches: towards the leader, whichever way the
         # leader's pelvis has turned.
