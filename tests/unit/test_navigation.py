@@ -295,3 +295,62 @@ def test_plans_made_ahead_change_nothing(monkeypatch: pytest.MonkeyPatch) -> Non
     assert np.array_equal(pelvises(ahead), pelvises(inline))
     assert [f.plans for f in ahead] == [f.plans for f in inline]
     assert [f.actions for f in ahead] == [f.actions for f in inline]
+
+
+def test_step_check_agrees_with_checking_each_lion_in_turn() -> None:
+    """The batched clearance check of a troupe stepping at one instant gives, row by row,
+    what checking each lion against the others (as they have stepped by then) gives, also
+    when some lions step elsewhere than planned."""
+    stage = Stage((-6.0, -6.0, 6.0, 6.0), 0.05)
+    nav = Navigator(Planner(stage, R), [None] * 12, R)
+    rng = np.random.default_rng(7)
+    verdicts = []
+    for _ in range(20):
+        lions = rng.permutation(12)[:9]
+        places = rng.uniform(-6.0, 6.0, (24, 2))  # a crowd: many steps are blocked
+        froms = places.reshape(12, 2, 2)[lions].copy()
+        ends = froms + rng.normal(0.0, 0.35, froms.shape)
+        check = nav.step_check(lions, froms, ends, places)
+        origins, now = places.copy(), places.copy()
+        for i, lion in enumerate(lions):
+            rows = [2 * lion, 2 * lion + 1]
+            one_by_one = nav.clear_of_lions(int(lion), ends[i], now, froms[i], origins)
+            assert bool(check.clear[i]) == bool(one_by_one.all())
+            end = ends[i] if rng.random() < 0.5 else froms[i] + rng.normal(0.0, 0.2, (2, 2))
+            origins[rows], now[rows] = froms[i], end
+            if not np.array_equal(end, ends[i]):
+                check.moved(i, end)
+        verdicts += check.clear.tolist()
+    assert 0.2 < np.mean(verdicts) < 0.8  # both verdicts were checked, often
+
+
+def _trail_point_walk(trail: np.ndarray, leader: np.ndarray, distance: float) -> np.ndarray | None:
+    """The walk ``trail_point`` replaced: one norm per point, newest first."""
+    points = np.vstack([trail, leader[None, :]])
+    for k in range(len(points) - 1, 0, -1):
+        a, b = points[k], points[k - 1]
+        if np.linalg.norm(a - leader) <= distance <= np.linalg.norm(b - leader):
+            d, f = b - a, a - leader
+            qa, qb, qc = d @ d, 2 * f @ d, f @ f - distance * distance
+            t = (-qb + np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa) if qa > 0 else 0.0
+            out: np.ndarray = a + float(np.clip(t, 0.0, 1.0)) * d
+            return out
+    return None
+
+
+def test_trail_point_is_the_walks_point_bit_for_bit() -> None:
+    """One distance call per trail finds the same point as walking the trail point by
+    point, also when a trail point lies exactly at the distance."""
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        trail = np.cumsum(rng.normal(0.0, 0.3, (rng.integers(1, 12), 2)), axis=0)
+        leader = trail[-1] + rng.normal(0.0, 0.3, 2)
+        exact = float(np.linalg.norm(trail[rng.integers(len(trail))] - leader))
+        for distance in (0.78, exact, float(rng.uniform(0.1, 2.0))):
+            ours, walk = (
+                trail_point(trail, leader, distance),
+                _trail_point_walk(trail, leader, distance),
+            )
+            assert (ours is None) == (walk is None)
+            if ours is not None and walk is not None:
+                assert ours.tobytes() == walk.tobytes()
