@@ -16,6 +16,7 @@ accent (``core.accent``) is layered on the pose from the hit's own time, not qua
 from __future__ import annotations
 
 import heapq
+import math
 from collections import defaultdict, deque
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
@@ -31,7 +32,14 @@ from .body import Body, adult
 from .commands import AccentCommand, ActionCommand, Command, GoalCommand
 from .navigation import DEFAULT_FINALE, Navigator, PlanRecord
 from .pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseBatch, PoseSolver
-from .posers import GESTURE_POSERS, STANCE_POSERS, GestureContext, StepContext, join_contexts
+from .posers import (
+    GESTURE_POSERS,
+    STANCE_POSERS,
+    GestureContext,
+    StepContext,
+    join_contexts,
+    take_rows,
+)
 from .rhythm import action_seconds, anticipation_seconds, effective_exaggeration, key_times
 from .rotations import facing_of
 from .script import ScriptAction
@@ -54,6 +62,25 @@ _DUE_EPS = 1e-9
 PLANS_AHEAD = 1
 #: How many skipped commands the director keeps (for tests and tools; a show runs for hours).
 SKIPPED_KEPT = 256
+
+
+@dataclass(frozen=True)
+class _Fan:
+    """A stance row's fan of avoiding steps (``Director._fans``): the ``K`` candidates'
+    facing and stride ``(K,)``, head and tail pelvises ``(K, 2)`` and fit ``(K,)``; the
+    batch's step contexts ``ctx`` they were led in, the candidates at rows
+    ``first..first + K`` of it and the row's step on the spot at row ``spot``, with its
+    tail at ``spot_tail (2,)``."""
+
+    facing: Array
+    stride: Array
+    heads: Array
+    tails: Array
+    fit: NDArray[np.bool_]
+    ctx: StepContext
+    first: int
+    spot: int
+    spot_tail: Array
 
 
 @dataclass(frozen=True)
@@ -168,6 +195,7 @@ class Director:
         self._homes = [(s.x, s.z) for s in starts]
         self._plans: list[PlanRecord] = []
         self._goals_ahead: list[tuple[float, int, int, tuple[float, float]]] = []
+        self._period = 0.0  # seconds between the last two frames (for ``_plan_ahead``)
         self._busy: dict[tuple[int, str], float] = {}
         #: The hits' accents running on each lion (layered on the pose in ``advance``).
         self.accents = AccentState(self.lions)
@@ -218,6 +246,8 @@ class Director:
                 else:
                     batch.append(cmd)
             records.extend(self._start(t_cmd, batch))
+        if t > self.t:
+            self._period = t - self.t
         self.t = t
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
@@ -243,7 +273,8 @@ class Director:
         return replace(poses, face=face)
 
     def _plan_ahead(self, t: float) -> None:
-        """In a frame that started nothing, plan up to ``PLANS_AHEAD`` of the queued goal
+        """In a frame that started nothing, plan ``PLANS_AHEAD`` (or more, when more are
+        ready than quiet frames are left before them) of the queued goal
         commands (absolute goals) whose lion cannot start a step before them (the goal is
         due by the end of its current step), so its start is known: where that step ends.
         ``Navigator.set_goal`` then takes the plan made ahead if its start and goal are the
@@ -256,12 +287,22 @@ class Director:
             heapq.heappop(ahead)
         if nav is None or not ahead:
             return
+        ready = [
+            (t_goal, lion, goal)
+            for t_goal, _, lion, goal in sorted(ahead)
+            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS
+            and not nav.planned_ahead(lion, self.places, goal)
+        ]
         budget = PLANS_AHEAD
-        for t_goal, _, lion, goal in sorted(ahead):
+        if ready and budget > 0 and self._period > 0.0:
+            # more goals ready than quiet frames left before the first of them (at the
+            # last frame rate): plan more per frame rather than leave one to the goal's frame
+            frames = max(1, math.ceil((ready[0][0] - t) / self._period - _DUE_EPS))
+            budget = max(budget, math.ceil(len(ready) / frames))
+        for _, lion, goal in ready:
             if budget <= 0:
                 break
-            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS:
-                budget -= nav.plan_ahead(lion, self.places, goal)
+            budget -= nav.plan_ahead(lion, self.places, goal)
 
     def busy_until(self, lion: int, kind: str) -> float:
         """When ``lion``'s current action of ``kind`` ends (seconds; -inf if none yet)."""
@@ -328,20 +369,16 @@ class Director:
         e = _exaggerations(cmds)
         stance_leg = np.array([kp.RIGHT if c.code.side == 1 else kp.LEFT for c in cmds])
         forms = np.full(len(cmds), to_form)
-        head_pose = self._lower.sample(t, heads)
-        tail_pose = self._lower.sample(t, tails)
+        head_pose, tail_pose = np.split(self._lower.sample(t, np.concatenate([heads, tails])), 2)
         facing = head_pose[:, kp.FACING].copy()
         stride = np.ones(len(cmds))
         nav = self.navigator
         if nav is not None:
-            for i, lion in enumerate(lions):
-                if nav.wants_replan(int(lion), head_pose[i, [0, 2]]):
-                    record = nav.replan(t, int(lion), self.places)
-                    if record is not None:
-                        self._plans.append(record)
-                advance = behaviours.advance(to_form, float(e[i]))
-                steer = nav.steer(int(lion), head_pose[i, [0, 2]], float(facing[i]), advance)
-                facing[i], stride[i] = steer.facing, steer.stride
+            advance = behaviours.advances(to_form, e)
+            plans, facing, stride = nav.lead(
+                t, lions.tolist(), head_pose[:, [0, 2]], facing, advance, self.places
+            )
+            self._plans.extend(plans)
         head_ctx, tail_ctx = self._step_contexts(
             head_pose, tail_pose, stance_leg, forms, e, facing, stride, lions
         )
@@ -393,26 +430,47 @@ class Director:
         if nav is not None:
             fit = nav.fits(np.concatenate([head_ctx.pelvis_target, tail_xz]))
             fit = fit[: len(lions)] & fit[len(lions) :]
-            changed = False
             origins = self.places.copy()  # lions not stepping now stand where they will be
             froms = np.stack([head_pose[:, [0, 2]], tail_pose[:, [0, 2]]], axis=1)  # (M, 2, 2)
             ends = np.stack([head_ctx.pelvis_target, tail_xz], axis=1)
-            clear = nav.clear_ahead(lions, froms, ends, self.places, origins)
-            for i, lion in enumerate(lions):
+            check = nav.step_check(lions, froms, ends, self.places)
+            pose = (head_pose, tail_pose, stance_leg, forms, e)
+            fans: dict[int, _Fan | None] = {}
+            taken: list[tuple[int, _Fan, int]] = []  # rows stepping otherwise: fan, ctx row
+            done = 0  # rows before this have taken their places
+            while True:
                 # lions earlier in this batch have already taken their places
-                end = ends[i]
-                if not (fit[i] and clear[i]):
-                    changed = True
-                    pose = (head_pose, tail_pose, stance_leg, forms, e)
-                    end = self._avoid(i, int(lion), pose, facing, stride, origins)
-                rows = [2 * lion, 2 * lion + 1]
+                blocked = np.flatnonzero(~(fit[done:] & check.clear[done:]))
+                upto = len(lions) if blocked.size == 0 else done + int(blocked[0])
+                rows = self._rows(lions[done:upto])
+                origins[rows] = froms[done:upto].reshape(-1, 2)
+                self.places[rows] = ends[done:upto].reshape(-1, 2)
+                if upto == len(lions):
+                    break
+                i = upto
+                if i not in fans:  # the fans of every row blocked now, in one batch
+                    todo = [int(r) for r in done + blocked if int(r) not in fans]
+                    fans.update(self._fans(todo, lions, pose, facing, stride))
+                fan = fans[i]
+                end, pick = self._avoid(i, int(lions[i]), pose, facing, stride, origins, fan)
+                if fan is not None:
+                    taken.append((i, fan, fan.spot if pick < 0 else fan.first + pick))
+                rows = self._rows(lions[i : i + 1])
                 origins[rows] = froms[i]
                 self.places[rows] = end
                 if not np.array_equal(end, ends[i]):  # not as planned: check the rest again
-                    clear = nav.clear_ahead(lions, froms, ends, self.places, origins, i + 1)
-            if changed:  # the blocked lions step aside or on the spot instead
-                head_ctx = lead()
-                tail_xz = self._tail_places(lions, tail_pose, head_ctx.pelvis_target)
+                    check.moved(i, end)
+                done = i + 1
+            # the blocked lions step aside or on the spot instead: their rows of the fans'
+            # contexts (led row by row, so the same as leading the batch again)
+            for fan_ctx in {id(f.ctx): f.ctx for _, f, _ in taken}.values():
+                mine = [(i, f, r) for i, f, r in taken if f.ctx is fan_ctx]
+                dst = np.array([i for i, _, _ in mine])
+                head_ctx = take_rows(head_ctx, dst, fan_ctx, np.array([r for _, _, r in mine]))
+                tail_xz = tail_xz.copy()
+                tail_xz[dst] = [
+                    f.spot_tail if r == f.spot else f.tails[r - f.first] for _, f, r in mine
+                ]
         tail_ctx = behaviours.follow(
             self.body,
             tail_pose,
@@ -427,6 +485,69 @@ class Director:
         )
         return head_ctx, tail_ctx
 
+    @staticmethod
+    def _rows(lions: NDArray[np.int_]) -> NDArray[np.int_]:
+        """The dancer rows ``(2 M,)`` of ``lions (M,)``: head, tail, head, tail, ..."""
+        return np.stack([2 * lions, 2 * lions + 1], axis=1).reshape(-1)
+
+    def _fans(
+        self,
+        todo: list[int],
+        lions: NDArray[np.int_],
+        pose: tuple[Array, Array, NDArray[np.int_], NDArray[np.int_], Array],
+        facing: Array,
+        stride: Array,
+    ) -> dict[int, _Fan | None]:
+        """The navigator's fan of turned steps for each of the rows ``todo`` of a stance
+        batch (see :meth:`_avoid`), and each row's step on the spot, led in one batch.
+        Rows turning or arriving (no stride) get None."""
+        nav = self.navigator
+        assert nav is not None
+        head_pose, tail_pose, stance_leg, forms, e = pose
+        out: dict[int, _Fan | None] = {i: None for i in todo if stride[i] <= 0.0}
+        moving = np.array([i for i in todo if stride[i] > 0.0], dtype=np.int_)
+        if moving.size == 0:
+            return out
+        turns = np.array(nav.FAN)
+        k = 2 * turns.size
+        r = moving.size
+        yaw = head_pose[moving, kp.FACING]
+        # (R, K): the fan's turns at full stride, then at half stride
+        cand_facing = np.concatenate([yaw[:, None] + turns, yaw[:, None] + turns], axis=1)
+        full = np.broadcast_to(stride[moving][:, None], (r, turns.size))
+        cand_stride = np.concatenate([full, 0.5 * full], axis=1)
+        # then each row's step on the spot (stride 0, its planned facing)
+        rows = np.concatenate([np.repeat(moving, k), moving])
+        heads = 2 * lions[rows]
+        ctx = behaviours.lead(
+            self.body,
+            head_pose[rows],
+            stance_leg[rows],
+            forms[rows],
+            e[rows],
+            np.concatenate([cand_facing.reshape(-1), facing[moving]]),
+            self._height_offset[heads],
+            self._pelvis_pitch[heads],
+            np.concatenate([cand_stride.reshape(-1), np.zeros(r)]),
+        )
+        tails = self._tail_places(lions[rows], tail_pose[rows], ctx.pelvis_target)
+        fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
+        fit = fit[: rows.size] & fit[rows.size :]
+        for j, i in enumerate(moving.tolist()):
+            part = slice(j * k, (j + 1) * k)
+            out[i] = _Fan(
+                cand_facing[j],
+                cand_stride[j],
+                ctx.pelvis_target[part],
+                tails[part],
+                fit[part],
+                ctx,
+                j * k,
+                r * k + j,
+                tails[r * k + j],
+            )
+        return out
+
     def _avoid(
         self,
         i: int,
@@ -435,54 +556,31 @@ class Director:
         facing: Array,
         stride: Array,
         origins: Array,
-    ) -> Array:
+        fan: _Fan | None,
+    ) -> tuple[Array, int]:
         """Local avoidance for row ``i`` (``lion``) of a stance batch whose planned step is
-        blocked: try the navigator's fan of turned steps (one batched lead), take the one it
-        chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot (stride 0).
+        blocked: of the navigator's fan of turned steps (``fan``, from :meth:`_fans`), take
+        the one it chooses (``facing[i]``/``stride[i]`` are set to it) or step on the spot
+        (stride 0).
         ``pose``: the batch's head and tail key poses, stance legs, forms and exaggerations
         (as :meth:`_step_contexts` has them).
         ``origins (N, 2)``: where the dancers' steps of this instant start (see
         ``Navigator.clear_of_lions``). Returns where the head's and the tail's pelvises
-        settle, ``(2, 2)``."""
+        settle, ``(2, 2)``, and the candidate taken (-1: on the spot)."""
         nav = self.navigator
         assert nav is not None
-        head_pose, tail_pose, stance_leg, forms, e = pose
+        head_pose, tail_pose = pose[0], pose[1]
         here = head_pose[i, [0, 2]], tail_pose[i, [0, 2]]
-        if stride[i] <= 0.0:  # turning or arrived: it stays where it is
-            return np.stack(here)
-        yaw = float(head_pose[i, kp.FACING])
-        turns = np.array(nav.FAN)
-        k = 2 * turns.size
-        cand_facing = np.concatenate([yaw + turns, yaw + turns])
-        cand_stride = np.concatenate(
-            [np.full(turns.size, stride[i]), np.full(turns.size, 0.5 * stride[i])]
-        )
-        rows = np.full(k, i)
-        heads = np.full(k, 2 * lion)
-        ctx = behaviours.lead(
-            self.body,
-            head_pose[rows],
-            stance_leg[rows],
-            forms[rows],
-            e[rows],
-            cand_facing,
-            self._height_offset[heads],
-            self._pelvis_pitch[heads],
-            cand_stride,
-        )
-        lions = np.full(k, lion)
-        tails = self._tail_places(lions, tail_pose[rows], ctx.pelvis_target)
-        fit = nav.fits(np.concatenate([ctx.pelvis_target, tails]))
-        pick = nav.choose(
-            lion, ctx.pelvis_target, tails, fit[:k] & fit[k:], here, self.places, origins
-        )
+        if fan is None:  # turning or arrived: it stays where it is
+            return np.stack(here), -1
+        pick, value = nav.choose(lion, fan.heads, fan.tails, fan.fit, here, self.places, origins)
         if pick < 0:
             stride[i] = 0.0
             nav.obstructed(lion, here[0])
-            return np.stack(here)
-        facing[i], stride[i] = cand_facing[pick], cand_stride[pick]
-        nav.obstructed(lion, ctx.pelvis_target[pick])
-        return np.stack([ctx.pelvis_target[pick], tails[pick]])
+            return np.stack(here), -1
+        facing[i], stride[i] = fan.facing[pick], fan.stride[pick]
+        nav.obstructed(lion, fan.heads[pick], value)
+        return np.stack([fan.heads[pick], fan.tails[pick]]), pick
 
     def _tail_places(self, lions: NDArray[np.int_], tail_pose: Array, heads: Array) -> Array:
         """Where the tails settle ``(M, 2)``: the paper's following point behind the heads'

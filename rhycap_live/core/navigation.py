@@ -182,19 +182,41 @@ def steer(
     """
     if goal is None:
         return Steer(facing, 1.0)
-    px, pz = float(pelvis[0]), float(pelvis[1])
-    tx, tz = float(goal[0]), float(goal[1])
+    lists = None
     if path is not None and len(path) >= 2:
-        points = path.tolist()
-        arcs = (_arclength(path) if arc is None else arc).tolist()
-        tx, tz = _point_at_xz(points, arcs, _nearest_xz(points, arcs, px, pz)[0] + LOOKAHEAD)
+        lists = path.tolist(), (_arclength(path) if arc is None else arc).tolist()
+    return _steer_xz(
+        lists, path is not None, goal, float(pelvis[0]), float(pelvis[1]), facing, advance
+    )
+
+
+def _steer_xz(
+    lists: tuple[list[list[float]], list[float]] | None,
+    has_path: bool,
+    goal: tuple[float, float],
+    px: float,
+    pz: float,
+    facing: float,
+    advance: float,
+    near: float | None = None,
+) -> Steer:
+    """:func:`steer` towards ``goal`` in plain floats: ``lists`` the path's waypoints and
+    arclengths as lists (None: no path of two points or more; ``has_path``: any path), the
+    pelvis at ``(px, pz)``; ``near`` the arclength of the path's point nearest the pelvis,
+    if known."""
+    tx, tz = float(goal[0]), float(goal[1])
+    if lists is not None:
+        points, arcs = lists
+        if near is None:
+            near = _nearest_xz(points, arcs, px, pz)[0]
+        tx, tz = _point_at_xz(points, arcs, near + LOOKAHEAD)
     to_goal = math.hypot(goal[0] - px, goal[1] - pz)
     dx, dz = tx - px, tz - pz
     if math.hypot(dx, dz) < 1e-6:
         return Steer(facing, 0.0)
     wanted = float(wrap_angle(math.atan2(dx, dz) - facing))
     turn = min(max(wanted, -MAX_TURN), MAX_TURN)
-    if path is None or abs(wanted) > TURN_ON_SPOT or to_goal < ARRIVAL:
+    if not has_path or abs(wanted) > TURN_ON_SPOT or to_goal < ARRIVAL:
         return Steer(facing + turn, 0.0)
     stride = min(max(to_goal / max(advance, 1e-6), 0.0), 1.0) * math.cos(turn)
     return Steer(facing + turn, stride)
@@ -206,20 +228,102 @@ def trail_point(trail: Array, leader: Array, distance: float) -> Array | None:
     short. Used when the paper's following would put the tail inside an obstacle: the tail
     then stands where the head has already been."""
     points = np.vstack([trail, leader[None, :]])
-    for k in range(len(points) - 1, 0, -1):
-        a, b = points[k], points[k - 1]  # walk from a back to b
-        da = np.linalg.norm(a - leader)
-        db = np.linalg.norm(b - leader)
-        if da <= distance <= db:
-            # solve |a + t (b - a) - leader| = distance for t in [0, 1]
-            d = b - a
-            f = a - leader
-            qa, qb, qc = d @ d, 2 * f @ d, f @ f - distance * distance
-            disc = max(qb * qb - 4 * qa * qc, 0.0)
-            t = (-qb + np.sqrt(disc)) / (2 * qa) if qa > 0 else 0.0
-            out: Array = a + float(np.clip(t, 0.0, 1.0)) * d
-            return out
-    return None
+    # Every point's distance from the leader in one call; only the points within a hair of
+    # ``distance`` (where the call's rounding could differ from a point's own norm) are
+    # measured one by one, so every comparison below comes out as the walk's would.
+    off = points - leader
+    dist = np.hypot(off[:, 0], off[:, 1])
+    for j in np.flatnonzero(np.abs(dist - distance) <= 1e-9 * (1.0 + distance)):
+        dist[j] = np.linalg.norm(off[j])
+    inside, outside = dist <= distance, dist >= distance
+    # walking from point k back to point k - 1, newest first
+    hits = np.flatnonzero(inside[1:] & outside[:-1])
+    if hits.size == 0:
+        return None
+    k = int(hits[-1]) + 1
+    a, b = points[k], points[k - 1]
+    # solve |a + t (b - a) - leader| = distance for t in [0, 1]
+    d = b - a
+    f = a - leader
+    qa, qb, qc = d @ d, 2 * f @ d, f @ f - distance * distance
+    disc = max(qb * qb - 4 * qa * qc, 0.0)
+    t = (-qb + np.sqrt(disc)) / (2 * qa) if qa > 0 else 0.0
+    out: Array = a + float(np.clip(t, 0.0, 1.0)) * d
+    return out
+
+
+def approach(a0: Array, a1: Array, b0: Array, b1: Array) -> Array:
+    """Closest distance (metres, the broadcast shape without the last axis) between a point
+    moving straight from ``a0`` to ``a1`` and one moving from ``b0`` to ``b1`` in the same time
+    (``(..., 2)`` floor points, broadcast together)."""
+    # x and z apart: a reduction over an axis of two is slow in numpy
+    ax, az, bx, bz = a0[..., 0], a0[..., 1], b0[..., 0], b0[..., 1]
+    dx, dz = ax - bx, az - bz  # apart at the step's start
+    vx = (a1[..., 0] - ax) - (b1[..., 0] - bx)  # and its change over the step
+    vz = (a1[..., 1] - az) - (b1[..., 1] - bz)
+    speed = vx * vx + vz * vz
+    when = np.clip(-(dx * vx + dz * vz) / np.maximum(speed, 1e-18), 0.0, 1.0)
+    out: Array = np.hypot(dx + when * vx, dz + when * vz)  # closest within the step
+    return out
+
+
+class StepCheck:
+    """Whether each lion of a batch stepping in order at one instant keeps ``gap`` metres
+    (two dancer radii) from every dancer of the other lions over its whole step (see
+    ``Navigator.clear_of_lions``), kept up to date as the lions take their steps.
+
+    Row ``k`` (lion ``lions[k]``, its head and tail stepping from ``froms[k]`` to
+    ``ends[k]``, ``(M, 2, 2)``: row, head/tail, ``(x, z)``) is checked against the lions of
+    the rows before it stepping as they did (as planned unless :meth:`moved` says
+    otherwise) and every other dancer standing at ``places (N, 2)``. The closest approaches
+    of every row to every dancer are found once, as ``(M, 2, N)`` arrays, both for the
+    dancer standing and for it stepping as its row plans; a row that steps elsewhere
+    refreshes only its own two columns. So a troupe costs a few numpy calls per instant,
+    not a check per lion.
+
+    Attributes:
+        clear: ``(M,)`` the current verdict of every row (rows already taken keep theirs).
+    """
+
+    def __init__(
+        self, gap: float, lions: NDArray[np.int_], froms: Array, ends: Array, places: Array
+    ) -> None:
+        m, n = lions.shape[0], places.shape[0]
+        self.gap = gap
+        self.froms, self.ends = froms, ends
+        self.cols = np.stack([2 * lions, 2 * lions + 1], axis=1)  # (M, 2) dancer rows
+        row_of = np.full(n, -1, dtype=np.int64)  # batch row of each dancer (-1: not stepping)
+        row_of[self.cols] = np.arange(m)[:, None]
+        # every row against every dancer standing (N columns), then against the batch's
+        # dancers stepping as planned (2 M columns, heads then tails), in one call
+        b0 = np.concatenate([places, froms[:, 0], froms[:, 1]])[None, None]
+        b1 = np.concatenate([places, ends[:, 0], ends[:, 1]])[None, None]
+        both = approach(froms[:, :, None, :], ends[:, :, None, :], b0, b1)  # (M, 2, N + 2 M)
+        self._stand = both[:, :, :n]
+        self._stepped = self._stand.copy()  # the columns of batch dancers as they step
+        self._stepped[:, :, self.cols.T.reshape(-1)] = both[:, :, n:]
+        self._before = (row_of[None, :] >= 0) & (row_of[None, :] < np.arange(m)[:, None])
+        self._own = (np.arange(n)[None, :] // 2) == lions[:, None]  # (M, N)
+        self._m = m
+        self.clear = self._verdict(0)
+
+    def _verdict(self, first: int) -> NDArray[np.bool_]:
+        """``(M - first,)`` the verdicts of rows ``first..``."""
+        if first >= self._m:
+            return np.ones(0, dtype=np.bool_)
+        before = self._before[first:, None, :]
+        dist = np.where(before, self._stepped[first:], self._stand[first:])
+        dist[np.broadcast_to(self._own[first:, None, :], dist.shape)] = np.inf
+        out: NDArray[np.bool_] = dist.reshape(dist.shape[0], -1).min(axis=1) >= self.gap
+        return out
+
+    def moved(self, row: int, end: Array) -> None:
+        """Row ``row``'s dancers step to ``end (2, 2)`` instead of as planned: check the
+        rows after it again."""
+        a0, a1 = self.froms[row + 1 :, :, None, :], self.ends[row + 1 :, :, None, :]
+        b0, b1 = self.froms[row][None, None], end[None, None]  # (1, 1, 2, 2)
+        self._stepped[row + 1 :, :, self.cols[row]] = approach(a0, a1, b0, b1)
+        self.clear[row + 1 :] = self._verdict(row + 1)
 
 
 @dataclass(frozen=True)
@@ -288,6 +392,7 @@ class Navigator:
         self._best = [np.inf] * len(goals)  # lowest NF1 value at the head since the plan
         # plans made ahead: (lion, start, goal) -> plan (see ``plan_ahead``)
         self._ahead: dict[tuple[int, tuple[float, float], tuple[float, float]], PlanLike] = {}
+        self._path_lists: dict[int, tuple[Array, list[list[float]], list[float]]] = {}
         self.ahead_used = 0
         """How many plans made ahead (:meth:`plan_ahead`) a goal command has used."""
         for goal in goals:
@@ -318,6 +423,12 @@ class Navigator:
             if not (touching or on_goal):
                 out.append((x, z, self.radius))
         return out
+
+    def planned_ahead(self, lion: int, places: Array, goal: tuple[float, float]) -> bool:
+        """A plan of ``lion`` from where its head dancer's step ends (``places (N, 2)``) to
+        ``goal`` was made ahead and is kept (see :meth:`plan_ahead`)."""
+        start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
+        return (lion, start, goal) in self._ahead
 
     def plan_ahead(self, lion: int, places: Array, goal: tuple[float, float]) -> bool:
         """Plan ``lion`` from where its head dancer's step ends (``places (N, 2)``) to
@@ -386,6 +497,69 @@ class Navigator:
             return Steer(facing, 0.0)
         return steer(route.path, route.goal, pelvis, facing, advance, route.arc)
 
+    def lead(
+        self,
+        t: float,
+        lions: Sequence[int],
+        pelvis: Array,
+        facing: Array,
+        advance: Array,
+        places: Array,
+    ) -> tuple[list[PlanRecord], Array, Array]:
+        """Leading for the next steps of a batch of lions at ``t``, in order: each lion that
+        :meth:`wants_replan` is replanned from ``places (N, 2)``, then steered (see
+        :meth:`steer`) from its head dancer's pelvis ``pelvis (M, 2)`` and ``facing (M,)``,
+        a full stride moving it ``advance (M,)`` metres. Returns the plan records to trace
+        and the steps' facing and stride ``(M,)``. The same as calling those one by one,
+        with the paths' waypoints kept as lists and the nearest point of a path found once
+        for both checks."""
+        records: list[PlanRecord] = []
+        out_facing, out_stride = facing.copy(), np.empty(len(lions))
+        xz, yaws, fulls = pelvis.tolist(), facing.tolist(), advance.tolist()
+        for i, lion in enumerate(lions):
+            (px, pz), yaw = xz[i], yaws[i]
+            route = self.routes[lion]
+            near = None
+            if route.goal is None or route.arrived:
+                replan = False
+            elif self._blocked[lion] >= self.STUCK:
+                replan = True
+            elif route.path is None:
+                replan = (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
+            elif len(route.path) < 2:
+                replan = False
+            else:
+                points, arcs = self._lists(lion)
+                near, gap = _nearest_xz(points, arcs, px, pz)
+                replan = gap > self.STRAY
+            if replan:
+                near = None
+                record = self.replan(t, lion, places)
+                if record is not None:
+                    records.append(record)
+            if route.arrived:
+                step = Steer(yaw, 0.0)
+            elif route.goal is None:
+                step = Steer(yaw, 1.0)
+            else:
+                path = route.path
+                kept = self._lists(lion) if path is not None and len(path) >= 2 else None
+                step = _steer_xz(kept, path is not None, route.goal, px, pz, yaw, fulls[i], near)
+            out_facing[i], out_stride[i] = step.facing, step.stride
+        return records, out_facing, out_stride
+
+    def _lists(self, lion: int) -> tuple[list[list[float]], list[float]]:
+        """``lion``'s path (two waypoints or more) and its arclengths as lists, kept while
+        the path is the same."""
+        route = self.routes[lion]
+        kept = self._path_lists.get(lion)
+        if kept is None or kept[0] is not route.path:
+            assert route.path is not None
+            arc = route.arc if route.arc is not None else _arclength(route.path)
+            kept = (route.path, route.path.tolist(), arc.tolist())
+            self._path_lists[lion] = kept
+        return kept[1], kept[2]
+
     def fits(self, points: Array) -> NDArray[np.bool_]:
         """``(M,)``: a dancer fits on the stage at each of ``points (M, 2)`` (one check)."""
         return self.planner.free(points)
@@ -403,63 +577,21 @@ class Navigator:
         other lions stepping from ``origins`` to ``places`` (``(N, 2)``; None: standing at
         ``places``) over the whole step, both moving straight at their steady speed in the
         same time (a lion whose step is under way counts as standing where it ends)."""
-        others = np.ones(places.shape[0], dtype=np.bool_)
-        others[2 * lion : 2 * lion + 2] = False
-        if not others.any():
+        if places.shape[0] <= 2:  # no other lion
             return np.ones(points.shape[0], dtype=np.bool_)
         a0 = points if start is None else start
         b0 = places if origins is None else origins
-        d0 = a0[:, None, :] - b0[others][None, :, :]  # (M, O, 2) apart at the step's start
-        dv = (points - a0)[:, None, :] - (places - b0)[others][None, :, :]  # and its change
-        speed = np.sum(dv * dv, axis=2)
-        when = np.clip(-np.sum(d0 * dv, axis=2) / np.maximum(speed, 1e-18), 0.0, 1.0)
-        gap = d0 + when[..., None] * dv  # closest approach within the step
-        out: NDArray[np.bool_] = np.min(np.hypot(gap[..., 0], gap[..., 1]), axis=1) >= (
-            2.0 * self.radius
-        )
+        gap = approach(a0[:, None, :], points[:, None, :], b0[None], places[None])  # (M, N)
+        gap[:, 2 * lion : 2 * lion + 2] = np.inf  # its own dancers
+        out: NDArray[np.bool_] = np.min(gap, axis=1) >= 2.0 * self.radius
         return out
 
-    def clear_ahead(
-        self,
-        lions: NDArray[np.int_],
-        froms: Array,
-        ends: Array,
-        places: Array,
-        origins: Array,
-        first: int = 0,
-    ) -> NDArray[np.bool_]:
-        """:meth:`clear_of_lions` for a whole batch of lions stepping in order at one
-        instant, in one vectorised check: ``(M,)`` for rows ``first..`` of ``lions (M,)``
-        (rows before ``first``: True), each lion's dancers stepping from ``froms`` to
-        ``ends`` (``(M, 2, 2)``: row, head/tail, ``(x, z)``) as planned. Row ``k`` is checked
-        as the loop would check it: lions of rows ``first..k-1`` step as planned, every
-        other dancer steps from ``origins`` to ``places (N, 2)`` (the rows already taken
-        are there). Recheck from the next row when a row does not step as planned."""
-        m, n = lions.shape[0], places.shape[0]
-        out = np.ones(m, dtype=np.bool_)
-        if first >= m:
-            return out
-        row_of = np.full(n, -1, dtype=np.int64)  # batch row of each dancer (-1: not stepping)
-        row_of[2 * lions] = np.arange(m)
-        row_of[2 * lions + 1] = np.arange(m)
-        start, end = origins.copy(), places.copy()
-        start[2 * lions], start[2 * lions + 1] = froms[:, 0], froms[:, 1]
-        end[2 * lions], end[2 * lions + 1] = ends[:, 0], ends[:, 1]
-        rows = np.arange(first, m)
-        planned = (row_of[None, :] >= first) & (row_of[None, :] < rows[:, None])  # (K, N)
-        b0 = np.where(planned[..., None], start[None], origins[None])  # (K, N, 2)
-        b1 = np.where(planned[..., None], end[None], places[None])
-        a0, a1 = froms[rows], ends[rows]  # (K, 2, 2)
-        d0 = a0[:, :, None, :] - b0[:, None, :, :]  # (K, 2, N, 2)
-        dv = (a1 - a0)[:, :, None, :] - (b1 - b0)[:, None, :, :]
-        speed = np.sum(dv * dv, axis=3)
-        when = np.clip(-np.sum(d0 * dv, axis=3) / np.maximum(speed, 1e-18), 0.0, 1.0)
-        gap = d0 + when[..., None] * dv
-        dist = np.hypot(gap[..., 0], gap[..., 1])  # (K, 2, N)
-        own = (np.arange(n)[None, :] // 2) == lions[rows][:, None]  # (K, N)
-        dist[np.broadcast_to(own[:, None, :], dist.shape)] = np.inf
-        out[first:] = dist.reshape(rows.size, -1).min(axis=1) >= 2.0 * self.radius
-        return out
+    def step_check(
+        self, lions: NDArray[np.int_], froms: Array, ends: Array, places: Array
+    ) -> StepCheck:
+        """The check of a batch of lions stepping in order at one instant (see
+        :class:`StepCheck`), every other dancer standing at ``places (N, 2)``."""
+        return StepCheck(2.0 * self.radius, lions, froms, ends, places)
 
     def choose(
         self,
@@ -470,13 +602,14 @@ class Navigator:
         here: tuple[Array, Array],
         places: Array,
         origins: Array,
-    ) -> int:
+    ) -> tuple[int, float | None]:
         """Local avoidance: of the candidate steps ``heads``/``tails (K, 2)`` (the dancers'
         new pelvises from ``here``, the head's and the tail's ``(2,)``; ``fit (K,)`` whether
         both fit on the stage), the one to take: among those clear of the other lions
         (stepping from ``origins`` to ``places``, see :meth:`clear_of_lions`), the lowest NF1
         value towards the goal at the head (ties: the first). -1 when none is clear (the
-        lion steps on the spot)."""
+        lion steps on the spot). Also returns the NF1 value at the chosen head when it was
+        looked up (for :meth:`obstructed`), else None."""
         k = heads.shape[0]
         starts = np.concatenate(
             [np.broadcast_to(here[0], (k, 2)), np.broadcast_to(here[1], (k, 2))]
@@ -484,25 +617,27 @@ class Navigator:
         clear = self.clear_of_lions(lion, np.concatenate([heads, tails]), places, starts, origins)
         ok = fit & clear[:k] & clear[k:]
         if not ok.any():
-            return -1
+            return -1, None
         goal = self.routes[lion].goal
         if goal is None:
-            return int(np.flatnonzero(ok)[0])
-        value = np.where(ok, self.planner.potential(goal, heads), np.inf)
-        if not np.isfinite(value).any():
-            return int(np.flatnonzero(ok)[0])
-        return int(np.argmin(value))
+            return int(np.flatnonzero(ok)[0]), None
+        potential = self.planner.potential(goal, heads)
+        value = np.where(ok, potential, np.inf)
+        pick = int(np.argmin(value)) if np.isfinite(value).any() else int(np.flatnonzero(ok)[0])
+        return pick, float(potential[pick])
 
-    def obstructed(self, lion: int, head: Array) -> None:
+    def obstructed(self, lion: int, head: Array, value: float | None = None) -> None:
         """Record that another lion was in the way of ``lion``'s planned step and where its
         head dancer goes instead (``head (2,)``): a step that brings it no nearer its goal
         (by ``PROGRESS`` of NF1 value) than it has been since its last plan counts towards
         ``STUCK``
-        (the greedy fan is caught in front of the other lion: a plan round it follows)."""
+        (the greedy fan is caught in front of the other lion: a plan round it follows).
+        ``value``: the NF1 value at ``head`` if known (:meth:`choose` looked it up)."""
         goal = self.routes[lion].goal
         if goal is None:
             return
-        value = float(self.planner.potential(goal, head[None, :])[0])
+        if value is None:
+            value = float(self.planner.potential(goal, head[None, :])[0])
         if value < self._best[lion] - self.PROGRESS:
             self._best[lion] = value
         else:
@@ -516,15 +651,17 @@ class Navigator:
         ``distance`` from ``heads (M, 2)``."""
         out = tails.copy()
         fit = self.fits(tails)
-        for i in np.flatnonzero(~fit):
-            trail = self.routes[lions[int(i)]].trail
+        found = []  # rows given a trail point, to check in one call
+        for i in np.flatnonzero(~fit).tolist():
+            trail = self.routes[lions[i]].trail
             point = None
             if trail:
                 point = trail_point(np.asarray(trail, dtype=np.float64), heads[i], distance)
-            if point is not None and bool(self.fits(point[None, :])[0]):
-                out[i] = point
-            else:
-                out[i] = np.nan
+            out[i] = np.nan if point is None else point
+            if point is not None:
+                found.append(i)
+        if found:
+            out[np.array(found)[~self.fits(out[found])]] = np.nan
         return out
 
     def stepped(self, lion: int, head: Array) -> bool:

@@ -27,7 +27,8 @@ moderate pose (e = 0) and an extreme one (e = 1) using the ranges in ``core.form
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -111,6 +112,33 @@ def join_contexts(first: StepContext, second: StepContext) -> StepContext:
     )
 
 
+def take_rows(
+    ctx: StepContext, rows: NDArray[np.int_], other: StepContext, source: NDArray[np.int_]
+) -> StepContext:
+    """``ctx`` with its ``rows`` replaced by the rows ``source`` of ``other`` (a context of
+    the same body; a new context, ``ctx`` is not changed)."""
+
+    def put(a: NDArray[Any], b: NDArray[Any]) -> NDArray[Any]:
+        out = a.copy()
+        out[rows] = b[source]
+        return out
+
+    c, o = ctx, other
+    return replace(
+        c,
+        free=put(c.free, o.free),
+        e=put(c.e, o.e),
+        facing=put(c.facing, o.facing),
+        free_target=put(c.free_target, o.free_target),
+        free_yaw=put(c.free_yaw, o.free_yaw),
+        free_pitch=put(c.free_pitch, o.free_pitch),
+        pelvis_target=put(c.pelvis_target, o.pelvis_target),
+        pelvis_height=put(c.pelvis_height, o.pelvis_height),
+        pelvis_yaw=put(c.pelvis_yaw, o.pelvis_yaw),
+        pelvis_pitch=put(c.pelvis_pitch, o.pelvis_pitch),
+    )
+
+
 @dataclass(frozen=True)
 class GestureContext:
     """Parameters of a batch of ``M`` gestures: facing digits ``(M,)`` and exaggeration."""
@@ -153,16 +181,25 @@ def pelvis_height_cap(pose: Array, ctx: StepContext, feet: tuple[int, ...]) -> A
     The hip sits at ``pelvis + R(yaw, pitch) @ hip_offset``; with horizontal distance ``d``
     to its ankle, the hip may be at most ``sqrt(reach^2 - d^2)`` above it.
     """
-    rot = rot_y(pose[:, kp.PELVIS_YAW]) @ rot_x(ctx.pelvis_pitch)
     cap = np.full(pose.shape[0], np.inf)
+    for each in _foot_caps(pose, ctx, feet):
+        cap = np.minimum(cap, each)
+    return cap
+
+
+def _foot_caps(pose: Array, ctx: StepContext, feet: tuple[int, ...]) -> list[Array]:
+    """The highest pelvis ``(M,)`` for each listed foot alone (see :func:`pelvis_height_cap`;
+    the pelvis rotation made once for all of them)."""
+    rot = rot_y(pose[:, kp.PELVIS_YAW]) @ rot_x(ctx.pelvis_pitch)
     reach = 0.995 * ctx.leg_reach
+    out = []
     for index in feet:
         hip = rot @ ctx.hip_offsets[index]
         ankle = pose[:, kp.FOOT_BASE[index] : kp.FOOT_BASE[index] + 3]
         d = np.hypot(pose[:, 0] + hip[:, 0] - ankle[:, 0], pose[:, 2] + hip[:, 2] - ankle[:, 2])
         rise = np.sqrt(np.maximum(reach * reach - d * d, 0.0))
-        cap = np.minimum(cap, ankle[:, 1] + rise - hip[:, 1])
-    return cap
+        out.append(ankle[:, 1] + rise - hip[:, 1])
+    return out
 
 
 def _cap(pose: Array, ctx: StepContext, both: bool) -> Array:
@@ -170,7 +207,7 @@ def _cap(pose: Array, ctx: StepContext, both: bool) -> Array:
     if both:
         cap = pelvis_height_cap(pose, ctx, feet)
     else:
-        caps = np.stack([pelvis_height_cap(pose, ctx, (f,)) for f in feet], axis=1)
+        caps = np.stack(_foot_caps(pose, ctx, feet), axis=1)
         cap = caps[np.arange(pose.shape[0]), ctx.stance]
     out = pose.copy()
     # Feet too far apart for any height: keep a dancer's depth; IK flags the foot instead.
