@@ -196,11 +196,12 @@ def live_rows(res: Mapping[str, Any]) -> list[Row]:
     for run in res["latency"]:
         fps, limit = run["fps"], (Limit("p99", target_ms(run["fps"])),)
         shown = stats(run["send_to_shown_ms"])
+        waited = run["shown"] - run["at_once"]
+        when = "all at once" if waited == 0 else f"{waited} waited for their sixteenth line"
         note = (
             f"send -> first frame ready where {run['effect']}: {run['shown']} of"
-            f" {run['hits']} kicks ({run['at_once']} at once, the rest waited for their"
-            f" sixteenth line); frame work p99 {_cell(run['frame_work_ms']['p99'])} ms"
-            f" ({run['frames_planned']} frames replanned)"
+            f" {run['hits']} kicks ({when}); frame work p99"
+            f" {_cell(run['frame_work_ms']['p99'])} ms ({run['frames_planned']} frames replanned)"
         )
         rows.append(Row(f"hit -> shown, {res['lions']} lions, {fps:g} fps", limit, shown, note))
         rows.append(
