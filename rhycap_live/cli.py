@@ -648,11 +648,14 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args, extra = parser.parse_known_args(argv)
-    if args.command == "bench":
-        args.rest = [*args.rest, *extra]  # the benchmark parses its own options
-    elif extra:
-        parser.error(f"unrecognized arguments: {' '.join(extra)}")
+    words = list(sys.argv[1:] if argv is None else argv)
+    if words[:1] == ["bench"] and not {"-h", "--help"} & set(words[1:2]):
+        # the benchmark parses its own words, in their order (an option's value never
+        # lands where a benchmark's name goes)
+        args = parser.parse_args(["bench"])
+        args.rest = words[1:]
+    else:
+        args = parser.parse_args(words)
     commands = {
         "play": cmd_play,
         "replay": cmd_replay,

@@ -65,3 +65,15 @@ def test_run_writes_json_and_rejects_bad_arguments(
     assert [row["lions"] for row in data["engine"]] == [1, 10, 100]
     assert "ik" not in data
     assert run(["--no-such-option"]) == 2
+
+
+def test_bench_hands_its_words_over_in_their_order(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``bench --quick --json F`` (no benchmark named): F stays the value of --json."""
+    from rhycap_live import cli
+    from rhycap_live.bench import engine
+
+    seen: list[list[str]] = []
+    monkeypatch.setattr(engine, "run", lambda words: seen.append(list(words)) or 0)
+    assert cli.main(["bench", "--quick", "--json", "out.json"]) == 0
+    assert cli.main(["bench", "planner", "--quick"]) == 0
+    assert seen == [["--quick", "--json", "out.json"], ["planner", "--quick"]]
