@@ -81,14 +81,9 @@ def _limit_step(step: Array, values: dict[str, Array]) -> Array:
     return out
 
 
-def advance(form: int, e: float) -> float:
-    """How far (metres) a full step of stance ``form`` at exaggeration ``e`` moves the
-    pelvis once the lion walks: by one stride (alternating legs)."""
-    return float(lerp(STANCES[form].stride, e))
-
-
 def advances(form: int, e: Array) -> Array:
-    """:func:`advance` of a batch: ``(M,)`` metres for exaggerations ``e (M,)``."""
+    """How far (metres) a full step of stance ``form`` moves the pelvis once the lion walks
+    (by one stride, alternating legs): ``(M,)`` for exaggerations ``e (M,)``."""
     return lerp(STANCES[form].stride, e)
 
 

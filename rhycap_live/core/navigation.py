@@ -490,13 +490,6 @@ class Navigator:
         assert record is not None  # a new goal always gives a record
         return record
 
-    def steer(self, lion: int, pelvis: Array, facing: float, advance: float) -> Steer:
-        """Leading for ``lion``'s next step (see :func:`steer`)."""
-        route = self.routes[lion]
-        if route.arrived:
-            return Steer(facing, 0.0)
-        return steer(route.path, route.goal, pelvis, facing, advance, route.arc)
-
     def lead(
         self,
         t: float,
@@ -507,31 +500,18 @@ class Navigator:
         places: Array,
     ) -> tuple[list[PlanRecord], Array, Array]:
         """Leading for the next steps of a batch of lions at ``t``, in order: each lion that
-        :meth:`wants_replan` is replanned from ``places (N, 2)``, then steered (see
-        :meth:`steer`) from its head dancer's pelvis ``pelvis (M, 2)`` and ``facing (M,)``,
+        :meth:`_replan_due` is replanned from ``places (N, 2)``, then steered (see
+        :func:`steer`) from its head dancer's pelvis ``pelvis (M, 2)`` and ``facing (M,)``,
         a full stride moving it ``advance (M,)`` metres. Returns the plan records to trace
-        and the steps' facing and stride ``(M,)``. The same as calling those one by one,
-        with the paths' waypoints kept as lists and the nearest point of a path found once
-        for both checks."""
+        and the steps' facing and stride ``(M,)``. The paths' waypoints are kept as lists and
+        the nearest point of a path is found once for both."""
         records: list[PlanRecord] = []
         out_facing, out_stride = facing.copy(), np.empty(len(lions))
         xz, yaws, fulls = pelvis.tolist(), facing.tolist(), advance.tolist()
         for i, lion in enumerate(lions):
             (px, pz), yaw = xz[i], yaws[i]
             route = self.routes[lion]
-            near = None
-            if route.goal is None or route.arrived:
-                replan = False
-            elif self._blocked[lion] >= self.STUCK:
-                replan = True
-            elif route.path is None:
-                replan = (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
-            elif len(route.path) < 2:
-                replan = False
-            else:
-                points, arcs = self._lists(lion)
-                near, gap = _nearest_xz(points, arcs, px, pz)
-                replan = gap > self.STRAY
+            replan, near = self._replan_due(lion, px, pz)
             if replan:
                 near = None
                 record = self.replan(t, lion, places)
@@ -547,6 +527,24 @@ class Navigator:
                 step = _steer_xz(kept, path is not None, route.goal, px, pz, yaw, fulls[i], near)
             out_facing[i], out_stride[i] = step.facing, step.stride
         return records, out_facing, out_stride
+
+    def _replan_due(self, lion: int, px: float, pz: float) -> tuple[bool, float | None]:
+        """Whether ``lion`` replans before its next step, its head dancer's pelvis at
+        ``(px, pz)``: no path yet (every ``REPLAN_EVERY`` steps), strayed more than ``STRAY``
+        from the path, or stuck behind other lions ``STUCK`` steps in a row; and the
+        arclength of the path's point nearest the pelvis, when it was found."""
+        route = self.routes[lion]
+        if route.goal is None or route.arrived:
+            return False, None
+        if self._blocked[lion] >= self.STUCK:
+            return True, None
+        if route.path is None:
+            return (self._steps[lion] + lion) % self.REPLAN_EVERY == 0, None
+        if len(route.path) < 2:
+            return False, None
+        points, arcs = self._lists(lion)
+        near, gap = _nearest_xz(points, arcs, px, pz)
+        return gap > self.STRAY, near
 
     def _lists(self, lion: int) -> tuple[list[list[float]], list[float]]:
         """``lion``'s path (two waypoints or more) and its arclengths as lists, kept while
@@ -676,20 +674,3 @@ class Navigator:
             route.arrived = True
             return True
         return False
-
-    def wants_replan(self, lion: int, head: Array | None = None) -> bool:
-        """Replan before this step: no path yet (every ``REPLAN_EVERY`` steps), strayed more
-        than ``STRAY`` from the path (``head (2,)``: where the head dancer stands), or stuck
-        behind other lions ``STUCK`` steps in a row."""
-        route = self.routes[lion]
-        if route.goal is None or route.arrived:
-            return False
-        if self._blocked[lion] >= self.STUCK:
-            return True
-        if route.path is None:
-            return (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
-        if head is None or len(route.path) < 2:
-            return False
-        arc = route.arc if route.arc is not None else _arclength(route.path)
-        near = _nearest_xz(route.path.tolist(), arc.tolist(), float(head[0]), float(head[1]))
-        return near[1] > self.STRAY
