@@ -31,6 +31,8 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from .live.jack_server import DUMMY_DRIVER
+
 OK, WARN, MISSING = "ok", "warn", "missing"
 #: Seconds a probe may take before it counts as hung.
 TIMEOUT = 20.0
@@ -40,7 +42,7 @@ GRACE = 0.5
 MARK = "rhycap-doctor-probe "
 #: What the show's shaders need (``#version 330 core``).
 GL_NEEDED = (3, 3)
-JACK_START = "jackd -n {name} -d dummy -r 48000 -p 64 &"
+JACK_START = "jackd -n {name} " + " ".join(DUMMY_DRIVER) + " &"
 
 Answer = dict[str, Any]
 
@@ -298,8 +300,7 @@ def mappings_check() -> Check:
     fix = "pip install --force-reinstall rhycap_live (or run from a checkout)"
     names = shipped_mappings()
     try:
-        load_mapping(shipped_mapping(DEFAULT_MAPPING))
-        for name in names:
+        for name in dict.fromkeys([DEFAULT_MAPPING, *names]):  # the default first, once
             load_mapping(shipped_mapping(name))
     except UserInputError as err:
         return Check("mappings", MISSING, str(err), fix)

@@ -44,6 +44,7 @@ from ..formats import bundled
 from ..formats.mapping import default_mapping
 from ..formats.smf import Recording, load_midi
 from ..formats.stage import load_stage
+from ..run.source import conductor_for
 from ..scene.lion_head import JAW_ANGLE, expression
 from .report import banner, machine, parse, write_json
 
@@ -134,8 +135,6 @@ def first_differing_frame(
     lion = conductor.mapping.lion(hit)
     with_hit = ReplayRun(director, conductor).fork()
     without = with_hit.fork()
-    with_hit.conductor.busy = with_hit.director.busy_until
-    without.conductor.busy = without.director.busy_until
     k = math.ceil(hit.t * fps - 1e-9)
     pending = [hit, *later]
     rest = list(later)
@@ -197,8 +196,7 @@ def start_replay(
     ``app.replay`` sets them up, on the file's tempo map)."""
     director = build_director(stage)
     bpm = recording.tempos[0][1]
-    conductor = Conductor(mapping, director.lions, bpm, "file", load_phrases(mapping), accent)
-    conductor.busy = director.busy_until
+    conductor = conductor_for(director, mapping, bpm, "file", load_phrases(mapping), accent)
     conductor.follow_tempo_map(recording.tempos, "file")
     director.schedule(goal_commands(stage, grid_beat_time(conductor)))
     return ReplayRun(director, conductor)
@@ -232,7 +230,6 @@ def hit_marks(
             lion = mapping.lion(event)
             if binding is not None and 0 <= lion < main.director.lions:
                 branch = _Branch(main.fork(), event, lion, k)
-                branch.run.conductor.busy = branch.run.director.busy_until
                 branches.append(branch)
         frame = main.step(t, window)
         for branch in branches:
@@ -291,8 +288,8 @@ def session_marks(
     fps: float = 60.0, accent: float | None = None, seconds: float | None = None
 ) -> list[HitMark]:
     """:func:`hit_marks` of the bundled session on its stage, the default mapping."""
-    recording = load_midi(bundled.resolve(bundled.SESSION, SESSION))
-    stage = load_stage(bundled.resolve(bundled.STAGE, SESSION_STAGE))
+    recording = load_midi(bundled.bundled_file(bundled.SESSION, SESSION))
+    stage = load_stage(bundled.bundled_file(bundled.STAGE, SESSION_STAGE))
     return hit_marks(recording, default_mapping(), stage, fps, accent, seconds)
 
 

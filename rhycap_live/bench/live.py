@@ -68,6 +68,7 @@ from ..core.stage import Stage
 from ..formats.mapping import default_mapping
 from ..formats.play import load_play
 from ..live.ports import PortError, PortInput, pick_api
+from ..run.source import conductor_for
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
 from .report import banner, machine, parse, write_json
@@ -354,8 +355,7 @@ def bench_latency(
     after its advance) and send -> the first frame that shows its effect."""
     mapping = default_mapping()
     director = troupe.director()
-    conductor = Conductor(mapping, director.lions, BPM, "fixed", load_phrases(mapping))
-    conductor.busy = director.busy_until
+    conductor = conductor_for(director, mapping, BPM, "fixed", load_phrases(mapping))
     probe = effect(director, conductor)
     start = time.monotonic()
 

@@ -63,7 +63,6 @@ from rhycap_live.formats.errors import MappingError, PlayError
 
 __all__ = [
     "DEFAULT_MAPPING",
-    "MAPPINGS_DIR",
     "default_mapping",
     "load_mapping",
     "mapping_from_table",
@@ -72,8 +71,6 @@ __all__ = [
     "shipped_mappings",
 ]
 
-#: The shipped mappings' folder (None when missing); rhycap_live.formats.bundled owns where.
-MAPPINGS_DIR = bundled.folder(bundled.MAPPING)
 DEFAULT_MAPPING = "general_midi"
 
 TOP_KEYS = ("name", "reference", "curve", "curves", "notes", "controls", "route", "drums_out")

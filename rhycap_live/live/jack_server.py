@@ -33,6 +33,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+#: The driver options of the servers we start: the dummy driver, 48 kHz, 64-frame periods.
+DUMMY_DRIVER = ("-d", "dummy", "-r", "48000", "-p", "64")
+
 #: Where jackd2 keeps its files on Linux (``jackd --version`` prints it as ``tmpdir``).
 SHM_DIR = Path("/dev/shm")
 REGISTRY = "jack-shm-registry"
@@ -341,7 +344,7 @@ def dummy_server(
     try:
         for options in attempts:
             server = subprocess.Popen(
-                [jackd, *options, "-n", name, "-d", "dummy", "-r", "48000", "-p", "64"],
+                [jackd, *options, "-n", name, *DUMMY_DRIVER],
                 stdout=log,
                 stderr=subprocess.STDOUT,
                 preexec_fn=die_with_parent(),

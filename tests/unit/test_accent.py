@@ -24,7 +24,7 @@ from rhycap_live.core.mapping import Binding, Mapping, accent_kind
 from rhycap_live.formats import bundled
 from rhycap_live.formats.errors import MappingError
 from rhycap_live.formats.gltf import GltfRecorder, format_glb
-from rhycap_live.formats.mapping import MAPPINGS_DIR, default_mapping, parse_mapping
+from rhycap_live.formats.mapping import default_mapping, parse_mapping
 from rhycap_live.formats.smf import load_midi
 from rhycap_live.formats.stage import load_stage
 from rhycap_live.scene.lion_head import ear_amount, expression, lion_head_model
@@ -310,7 +310,7 @@ def test_a_bad_pad_accent_names_the_place(text: str, where: str, phrase: str) ->
 
 
 def test_the_mapping_readme_examples_of_pad_accents_load() -> None:
-    readme = (MAPPINGS_DIR / "README.md").read_text(encoding="utf-8")
+    readme = (bundled.folder(bundled.MAPPING) / "README.md").read_text(encoding="utf-8")
     blocks = re.findall(r"```toml\n(.*?)```", readme, re.S)
     first = parse_mapping(blocks[0], "mappings/README.md")
     assert first.notes[57].accent == 0.5 and first.notes[57].command == "accent"

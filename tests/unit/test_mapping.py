@@ -31,7 +31,6 @@ from rhycap_live.core.mapping import (
 )
 from rhycap_live.core.script import BEAT_TRACKS
 from rhycap_live.formats import bundled
-from rhycap_live.formats import mapping as mapping_format
 from rhycap_live.formats.errors import MappingError, UserInputError
 from rhycap_live.formats.mapping import (
     default_mapping,
@@ -78,7 +77,7 @@ def mapping_error(text: str, source: str = SRC) -> MappingError:
 
 def test_the_shipped_mappings_are_the_five_kits() -> None:
     assert shipped_mappings() == SHIPPED
-    assert mapping_format.MAPPINGS_DIR == MAPPINGS_DIR
+    assert bundled.folder(bundled.MAPPING) == MAPPINGS_DIR
 
 
 @pytest.mark.parametrize("name", SHIPPED)
