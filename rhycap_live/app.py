@@ -32,9 +32,7 @@ from .formats.errors import UserInputError
 from .formats.play import load_play
 from .formats.smf import Recording
 from .run.clock import Clock
-from .run.loop import Run, run_frames
-from .run.loop import RunSummary as RunSummary  # (re-exported: the CLI, tests, benches)
-from .run.loop import frame_count as frame_count
+from .run.loop import Run, RunSummary, run_frames
 from .run.profile import Profile
 from .run.sinks import SinkFactory, TraceSink, export_sinks
 from .run.source import FileEvents, Source, conductor_for

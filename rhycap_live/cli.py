@@ -7,6 +7,7 @@ with status 2; they never show a traceback.
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import sys
 from collections.abc import Sequence
@@ -629,20 +630,11 @@ def cmd_doctor(args: argparse.Namespace) -> int:
 def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import engine
 
-    if args.rest[:1] == ["accent"]:
-        from .bench import accent
-
-        return int(accent.run(list(args.rest[1:])))
-
-    if args.rest[:1] == ["soak"]:  # memory over a three-hour replay: its own options
-        from .bench import soak
-
-        return soak.run(args.rest[1:])
-
-    if args.rest[:1] == ["record"]:  # --record's cost a frame late in a long show
-        from .bench import record
-
-        return record.run(args.rest[1:])
+    # benchmarks with options of their own: the accent's marks, memory over a three-hour
+    # replay, --record's cost a frame late in a long show
+    if args.rest[:1] in (["accent"], ["soak"], ["record"]):
+        bench = importlib.import_module(f".bench.{args.rest[0]}", __package__)
+        return int(bench.run(list(args.rest[1:])))
     return int(engine.run(list(args.rest)))
 
 

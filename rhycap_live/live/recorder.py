@@ -58,7 +58,11 @@ class Recorder:
         self._journal: IO[str] = journal_path(path).open("w", encoding="utf-8", buffering=1)
         self._line({"format": JOURNAL_FORMAT, "version": 1})
         self._line({"t": 0.0, "bpm": bpm})
-        replace_file(path, self._encoder.file())  # at once: a path that cannot be saved fails
+        try:  # at once: a path that cannot be saved fails the run, leaving nothing open
+            replace_file(path, self._encoder.file())
+        except OSError:
+            self._journal.close()
+            raise
         self._writer = FileWriter(path)
 
     def _line(self, obj: dict[str, object]) -> None:
@@ -87,10 +91,12 @@ class Recorder:
             self._new_tempos.append((t, bpm))
             self._line({"t": round(t, 6), "bpm": bpm})
 
-    def tick(self, now: float) -> None:
-        """Save the SMF if the last save is ``SAVE_EVERY`` old."""
-        if now - self._saved >= SAVE_EVERY:
-            self.save(now)
+    def tick(self, now: float) -> bool:
+        """Save the SMF if the last save is ``SAVE_EVERY`` old; True if it saved."""
+        if now - self._saved < SAVE_EVERY:
+            return False
+        self.save(now)
+        return True
 
     def save(self, now: float = 0.0) -> None:
         """Encode what came since the last save and hand the file to the writer thread."""

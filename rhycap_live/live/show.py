@@ -80,10 +80,9 @@ class _Stop:
 PortOpener = Callable[[contextlib.ExitStack, WallClock], list[EventSource]]
 
 
-def open_ports(live: LiveOptions) -> PortOpener:
-    """The ``--port`` and ``--virtual`` inputs of ``live`` on its MIDI API, each closed by
-    the stack (also when a later one fails to open)."""
-    _, api = pick_api(live.midi_api)
+def open_ports(live: LiveOptions, api: int) -> PortOpener:
+    """The ``--port`` and ``--virtual`` inputs of ``live`` on the MIDI ``api``, each closed
+    by the stack (also when a later one fails to open)."""
 
     def opener(stack: contextlib.ExitStack, clock: WallClock) -> list[EventSource]:
         ports: list[EventSource] = []
@@ -109,9 +108,12 @@ def run_live(
     what it did. With a ``view`` (the window) port trouble is shown on screen too.
     ``ports`` opens the inputs (default: ``live``'s real ports; tests pass fakes) and
     ``clock`` is the show's wall clock (default: ``time.monotonic`` from now)."""
-    clock = clock if clock is not None else WallClock(started=True)
+    clock = clock if clock is not None else WallClock()
     clock.start()
-    opener = ports if ports is not None else open_ports(live)
+    # the MIDI API is picked once (each try opens a client), and only when a port needs it
+    # (-1: none picked, as no part of this run opens a port)
+    api = pick_api(live.midi_api)[1] if ports is None or live.drums_out is not None else -1
+    opener = ports if ports is not None else open_ports(live, api)
     plays = [play] if play is not None else []
     stage = resolve_stage(options, plays) or OPEN_STAGE
     director = build_director(stage)
@@ -135,7 +137,7 @@ def run_live(
             record = live.record
             sinks.append(lambda: RecorderSink(record, bpm, source, clock))
         if live.drums_out is not None:
-            drums, api = live.drums_out, pick_api(live.midi_api)[1]
+            drums = live.drums_out
             sinks.append(lambda: DrumsOutSink(api, drums, cursor, conductor, mapping, clock))
         sinks.append(lambda: TerminalReport(inputs, conductor))
         show = Show(

@@ -39,9 +39,9 @@ class RecorderSink:
         for event in self.source.polled:
             self.recorder.record(event)
         self.recorder.tempo(conductor.tempo_since(t), conductor.bpm(t))
-        self.recorder.tick(self.now())
-        for problem in self.recorder.problems():
-            conductor.messages.append(f"recording: {problem}")
+        if self.recorder.tick(self.now()):  # trouble is looked for once a save, not a frame
+            for problem in self.recorder.problems():
+                conductor.messages.append(f"recording: {problem}")
 
     def close(self, failed: bool) -> None:
         self.recorder.close()

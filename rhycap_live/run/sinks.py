@@ -58,7 +58,11 @@ class TraceSink:
 
     def __init__(self, path: Path, fps: float, director: Director, header: dict[str, Any]):
         self.writer = trace.TraceWriter(path).__enter__()
-        self.writer.write(trace.header_line(fps, director.dancers, header))
+        try:
+            self.writer.write(trace.header_line(fps, director.dancers, header))
+        except BaseException:
+            self.writer.__exit__(None, None, None)
+            raise
 
     def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         write = self.writer.write

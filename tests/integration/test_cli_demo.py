@@ -13,7 +13,7 @@ import imageio_ffmpeg
 import pytest
 from video_probe import probe
 
-from rhycap_live.app import frame_count
+from rhycap_live.run.loop import frame_count
 
 pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("headless_gl")]
 

@@ -16,7 +16,7 @@ import pytest
 from PIL import Image
 from video_probe import onsets, probe, soundtrack_of
 
-from rhycap_live.app import frame_count
+from rhycap_live.run.loop import frame_count
 
 pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("headless_gl")]
 

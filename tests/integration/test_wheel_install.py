@@ -21,10 +21,10 @@ import pytest
 from conftest import _missing
 from video_probe import probe
 
-from rhycap_live.app import frame_count
 from rhycap_live.formats import bundled
 from rhycap_live.formats.mapping import default_mapping, load_mapping, shipped_mapping
 from rhycap_live.formats.stage import load_stage
+from rhycap_live.run.loop import frame_count
 
 pytestmark = pytest.mark.integration
 

@@ -12,13 +12,14 @@ from pathlib import Path
 
 import pytest
 
-from rhycap_live.app import RunOptions, RunSummary, Show, View, ViewFactory, replay
+from rhycap_live.app import RunOptions, Show, View, ViewFactory, replay
 from rhycap_live.core.events import MidiEvent
 from rhycap_live.formats.mapping import default_mapping
 from rhycap_live.formats.smf import load_midi
 from rhycap_live.live.recorder import Recorder, journal_path
 from rhycap_live.live.show import LiveOptions, PortOpener, run_live
 from rhycap_live.run.clock import WallClock
+from rhycap_live.run.loop import RunSummary
 from rhycap_live.run.source import EventSource
 
 
