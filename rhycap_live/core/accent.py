@@ -169,6 +169,11 @@ class AccentState:
         self.amplitude[lion, slot] = min(max(amplitude, 0.0), 1.0)
         self.sign[lion, slot] = 1.0 if sign >= 0 else -1.0
 
+    def running(self, t: float) -> bool:
+        """Whether any accent adds something at ``t`` seconds."""
+        tau = t - self.start
+        return bool(np.any((tau >= 0.0) & (tau < self.decay)))
+
     def evaluate(self, t: float) -> AccentPose:
         """The accents' sum at ``t`` seconds (zero for a lion with none running)."""
         tau = t - self.start  # (L, K)

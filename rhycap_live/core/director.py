@@ -19,7 +19,7 @@ import heapq
 import math
 from collections import defaultdict, deque
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -199,6 +199,7 @@ class Director:
         self._busy: dict[tuple[int, str], float] = {}
         #: The hits' accents running on each lion (layered on the pose in ``advance``).
         self.accents = AccentState(self.lions)
+        self._heads = 2 * np.arange(self.lions)  # the head dancers' rows
         #: The latest commands that came while their dancer was busy with an action of their
         #: kind (the newest ``SKIPPED_KEPT``; ``skipped_count`` counts them all).
         self.skipped: deque[ActionCommand] = deque(maxlen=SKIPPED_KEPT)
@@ -261,16 +262,17 @@ class Director:
         """The troupe's poses at ``t`` with the running accents layered on: the head
         dancers' upper key poses and the tail dancers' chests (the timelines, and so every
         later action, stay as they were), and the faces in ``PoseBatch.face``."""
+        if not self.accents.running(t):  # between hits, most frames: nothing to layer on
+            return self.solver.solve(lower, upper)
         accent = self.accents.evaluate(t)
-        heads = 2 * np.arange(self.lions)
+        heads = self._heads
         upper = upper.copy()
         upper[heads] = accented_upper(upper[heads], accent.upper)
         bend = np.zeros(len(self.dancers))
         bend[heads + 1] = accent.tail
-        poses = self.solver.solve(lower, upper, bend)
         face = np.zeros((len(self.dancers), accent.face.shape[1]))
         face[heads] = accent.face
-        return replace(poses, face=face)
+        return self.solver.solve(lower, upper, bend, face)
 
     def _plan_ahead(self, t: float) -> None:
         """In a frame that started nothing, plan ``PLANS_AHEAD`` (or more, when more are

@@ -154,10 +154,17 @@ class PoseSolver:
         self._head_tilt = rot_x(self.head_pitch)
         self._grips = np.where(self.carriers[:, None, None], HANDLES[None], BELT[None])
 
-    def solve(self, lower: Array, upper: Array, bend: Array | None = None) -> PoseBatch:
+    def solve(
+        self,
+        lower: Array,
+        upper: Array,
+        bend: Array | None = None,
+        face: Array | None = None,
+    ) -> PoseBatch:
         """Poses of all dancers from their key-pose vectors; ``bend (N,)`` (radians) bends a
         follower's chest further forward (a hit's accent echoing in the tail dancer's back),
-        kept within his chest's range."""
+        kept within his chest's range; ``face (N, FACE)`` is carried to the batch (zeros
+        when None)."""
         body, n = self.body, self.n
         off = body.offsets
         yaw = lower[:, kp.PELVIS_YAW]
@@ -242,5 +249,6 @@ class PoseSolver:
             local[:, limb.end] = end_local[:, k]
         positions, world = fk.forward(body, root, local)
         clamped = sol.clamped.reshape(n, 4)
-        face = np.zeros((n, len(FACE)))
+        if face is None:
+            face = np.zeros((n, len(FACE)))
         return PoseBatch(root, local, positions, world, clamped, hold_centre, hold_rot, face)
