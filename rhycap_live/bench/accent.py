@@ -46,7 +46,7 @@ from ..formats.smf import Recording, load_midi
 from ..formats.stage import load_stage
 from ..run.source import conductor_for
 from ..scene.lion_head import JAW_ANGLE, expression
-from .report import banner, machine, parse, write_json
+from .report import banner, machine, parse, verdict, write_json
 
 Array = NDArray[np.float64]
 
@@ -330,10 +330,6 @@ def bench_accent(quick: bool = False) -> dict[str, Any]:
     return out
 
 
-def _pass(ok: bool) -> str:
-    return "PASS" if ok else "FAIL"
-
-
 def report_lines(res: dict[str, Any]) -> list[str]:
     """The report's lines: one row per run, with PASS/FAIL against the two targets."""
     lines = [
@@ -359,9 +355,9 @@ def report_lines(res: dict[str, Any]) -> list[str]:
         base = row.get("baseline", False)
         lines.append(
             f"  {row['what']:<30} {row['fps']:>5.0f} fps  {row['hits']:>5} hits  marked {shown:>6}"
-            f" {'(no target)' if base else _pass(ok_share)}  latency p50 {ms(lat['p50'])}"
+            f" {'(no target)' if base else verdict(ok_share)}  latency p50 {ms(lat['p50'])}"
             f" p99 {ms(p99)} max {ms(lat['max'])} ms (budget {row['budget_ms']:.1f})"
-            f" {'(no target)' if base else _pass(ok_lat)}  unanswered {row['unanswered']}"
+            f" {'(no target)' if base else verdict(ok_lat)}  unanswered {row['unanswered']}"
         )
     return lines
 

@@ -42,7 +42,7 @@ from ..core.rotations import axis_angle, euler_zxy
 from ..core.script import Play
 from ..formats import bundled
 from ..formats.play import load_play
-from .report import banner, machine, parse, write_json
+from .report import banner, machine, parse, verdict, write_json
 
 Array = NDArray[np.float64]
 
@@ -368,10 +368,6 @@ def bench_ik(
 # ---------------------------------------------------------------- report
 
 
-def _pass(ok: bool) -> str:
-    return "PASS" if ok else "FAIL"
-
-
 def _engine_lines(rows: list[dict[str, Any]]) -> list[str]:
     first = rows[0]
     lines = [
@@ -385,7 +381,7 @@ def _engine_lines(rows: list[dict[str, Any]]) -> list[str]:
     for row in rows:
         if row["lions"] == TARGET_LIONS:
             p95 = "under" if row["ms_p95"] < TARGET_MS else "over"
-            target = f"{_pass(row['ms_median'] < TARGET_MS)} (p95 {p95})"
+            target = f"{verdict(row['ms_median'] < TARGET_MS)} (p95 {p95})"
         else:
             target = "-"
         lines.append(
@@ -430,7 +426,7 @@ def _ik_lines(res: dict[str, Any]) -> list[str]:
     ratio = res["ratio_pos_orient"]
     lines.append(
         f"  ratio ours/ikpy: {ratio:,.0f}x (pos+orient), {res['ratio_pos_only']:,.0f}x (pos only)"
-        f"   target >= {TARGET_RATIO:g}x (pos+orient): {_pass(ratio >= TARGET_RATIO)}"
+        f"   target >= {TARGET_RATIO:g}x (pos+orient): {verdict(ratio >= TARGET_RATIO)}"
     )
     return lines
 

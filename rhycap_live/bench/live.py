@@ -71,7 +71,7 @@ from ..live.ports import PortError, PortInput, pick_api
 from ..run.source import conductor_for
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
-from .report import banner, machine, parse, write_json
+from .report import banner, machine, parse, verdict, write_json
 from .sender import INDEX_SPACE, KICK, SenderProcess
 
 #: Frame rates of the latency runs.
@@ -677,10 +677,6 @@ def bench_live(
 # ---------------------------------------------------------------- report
 
 
-def _pf(ok: bool) -> str:
-    return "PASS" if ok else "FAIL"
-
-
 def _num(x: float | None) -> str:
     return "-" if x is None else f"{x:.3f}"
 
@@ -721,7 +717,7 @@ def latency_lines(run: dict[str, Any]) -> list[str]:
         _stat_row(f"  of them started at once ({run['at_once']})", run["send_to_shown_at_once_ms"]),
         _stat_row("  of them waited for their line", run["send_to_shown_waited_ms"]),
         f"  shown {run['shown']}, never {run['never_shown']}; target send -> shown p99 <="
-        f" {target:.2f} ms: {_pf(p99 is not None and p99 <= target)}",
+        f" {target:.2f} ms: {verdict(p99 is not None and p99 <= target)}",
     ]
 
 
@@ -742,7 +738,7 @@ def report_lines(res: dict[str, Any]) -> list[str]:
         f"  loss in the show (`rhycap-live live`, troupe stage, procession): {show['sent']}"
         f" kicks in {show['seconds']:g} s ({rate} a second sent); {show['hits_in_trace']} hit"
         f" lines in the trace, {show['lost']} lost, {show['strays']} strays:"
-        f" {_pf(show['lost'] == 0)}",
+        f" {verdict(show['lost'] == 0)}",
     ]
     if show["summary"]:
         lines.append(f"    ({show['summary']})")

@@ -58,7 +58,7 @@ from ..core.planner import NF1_UNREACHED, Planner
 from ..core.stage import Circle, GoalKey, LionSpec, Stage
 from ..formats.play import load_play
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
-from .report import banner, machine, parse, write_json
+from .report import banner, machine, parse, verdict, write_json
 
 Array = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -708,10 +708,6 @@ def bench_planner(quick: bool = False) -> dict[str, Any]:
 # ---------------------------------------------------------------- report
 
 
-def _pf(ok: bool | None) -> str:
-    return "-" if ok is None else ("PASS" if ok else "FAIL")
-
-
 def _num(x: float | None, fmt: str) -> str:
     return "-" if x is None else format(x, fmt)
 
@@ -750,7 +746,8 @@ def grid_lines(grids: list[dict[str, Any]]) -> list[str]:
             f"  {scipy_ms:>13}"
             f"  {_num(None if p is None else p['total_ms']['median'], '6.1f'):>6}"
             f"  {_num(v['vs_astar'], '7.0f'):>7}  {_num(v['vs_scipy'], '6.2f'):>6}"
-            f"  {_pf(v['ms_pass']):>4}  {_pf(v['vs_astar_pass']):>4}  {_pf(v['vs_scipy_pass']):>5}"
+            f"  {verdict(v['ms_pass']):>4}  {verdict(v['vs_astar_pass']):>4}"
+            f"  {verdict(v['vs_scipy_pass']):>5}"
         )
     for g in grids:
         ours, a = g["ours"], g["astar"]
@@ -769,11 +766,11 @@ def grid_lines(grids: list[dict[str, Any]]) -> list[str]:
             )
         steps = g["agree"]["steps"]
         shown = ", ".join(f"{k} {'-' if s is None else s}" for k, s in steps.items())
-        verdict = "agree" if g["agree"]["agree"] else "DISAGREE"
+        agreed = "agree" if g["agree"]["agree"] else "DISAGREE"
         cells = steps["ours_nf1"]
         grid_m = "-" if cells is None else f"{cells * g['cell_m']:.2f}"
         lines.append(
-            f"    grid steps start->goal: {shown}: {verdict}; ours smoothed {ours['path_m']:.2f} m"
+            f"    grid steps start->goal: {shown}: {agreed}; ours smoothed {ours['path_m']:.2f} m"
             f" ({ours['waypoints']} waypoints) vs 4-connected {grid_m} m"
         )
         for key, peer in (("astar", "A*"), ("csgraph", "scipy")):
@@ -807,7 +804,7 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
             f"  {r['lions']:>5}  {r['ms_median']:>15.2f}  {r['ms_p99']:>6.2f}"
             f"  {r['ms_max']:>7.1f}  {r['fps']:>5.0f}  {r['plans']:>5}  {r['plan_ms_total']:>7.0f}"
             f"  {100 * r['plan_share']:>4.0f}%  {r['setup_ms']:>8.1f}"
-            f"  {r['travelled_m_mean']:>7.2f}  {_pf(r['frame_pass']):>5}"
+            f"  {r['travelled_m_mean']:>7.2f}  {verdict(r['frame_pass']):>5}"
         )
     failed = sum(r["plans_failed"] for r in rows)
     if failed:
@@ -840,14 +837,14 @@ def frame_lines(rows: list[dict[str, Any]]) -> list[str]:
     r = max(rows, key=lambda row: row["lions"])
     by = r["ms_max_by_kind"]
     shown = ", ".join(f"{k} {'-' if v is None else f'{v:.1f}'}" for k, v in by.items())
-    verdict = "PASS" if r["frame_pass"] else "FAIL"
+    verdict_text = verdict(r["frame_pass"])
     if r["lions"] != FRAME_LIONS:
-        verdict += f" (target is for {FRAME_LIONS} lions)"
+        verdict_text += f" (target is for {FRAME_LIONS} lions)"
     return [
         f"frame work, {r['lions']} lions on the troupe stage with moving goals ({r['goal_keys']}"
         f" goal keys), replans included: p50 {r['ms_median']:.2f} ms, p99 {r['ms_p99']:.2f} ms,"
         f" max {r['ms_max']:.1f} ms; target p99 <= {FRAME_P99_MS:g} ms, max <= {FRAME_MAX_MS:g}"
-        f" ms: {verdict}",
+        f" ms: {verdict_text}",
         f"  max ms by frame: {shown} (quiet: nothing started; plans: a plan line traced);"
         f" replans {100 * r['plan_share']:.0f}% of the time; NF1 fields filled before the show"
         f" {r['fields_setup']}, in the frames {r['fields_in_frames']}; goal plans made ahead in"

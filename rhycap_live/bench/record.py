@@ -25,7 +25,7 @@ import numpy as np
 
 from ..core.events import MidiEvent
 from ..live.recorder import Recorder
-from .report import banner, machine, parse, write_json
+from .report import banner, machine, parse, verdict, write_json
 from .soak import BPM, groove
 
 FPS = 60.0
@@ -83,7 +83,7 @@ def report_lines(res: dict[str, Any]) -> list[str]:
         f"({res['messages']} messages, file {res['file_bytes'] / 1e3:.0f} kB)",
         f"  recorder work a frame: p50 {res['p50_ms']:.3f} ms, p99 {res['p99_ms']:.3f} ms, "
         f"max {res['max_ms']:.3f} ms; close {res['close_s'] * 1e3:.0f} ms",
-        f"  target: max <= {t['max_ms']:g} ms: " + ("PASS" if t["pass"] else "FAIL"),
+        f"  target: max <= {t['max_ms']:g} ms: " + verdict(t["pass"]),
     ]
 
 

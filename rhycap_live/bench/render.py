@@ -37,6 +37,7 @@ from ..core.mapping import Mapping
 from ..formats.play import load_play
 from .engine import plays_dir
 from .planner import PROCESSION, troupe_stage
+from .report import verdict
 
 LIONS = (1, 8)
 SIZE = (1280, 720)
@@ -179,9 +180,9 @@ def report_lines(res: dict[str, Any]) -> list[str]:
             f"                  {w_['p50']:6.1f} / {w_['p99']:6.1f} / {w_['max']:6.1f}"
         )
     t = res["target"]
-    verdict = "PASS" if t["pass"] else "MISS"
+    verdict_text = verdict(t["pass"])
     lines.append(
         f"  target: {t['lions']} lions under {t['cpu_ms']:.0f} ms CPU outside GL a frame "
-        f"({t['statistic']}): {verdict}"
+        f"({t['statistic']}): {verdict_text}"
     )
     return lines

@@ -49,3 +49,8 @@ def write_json(path: Path | None, data: dict[str, Any]) -> None:
     if path is not None:
         path.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
         print(f"\nwrote {path}")
+
+
+def verdict(ok: bool | None) -> str:
+    """A target's verdict: ``PASS``, ``FAIL``, or ``-`` when it was not measured."""
+    return "-" if ok is None else ("PASS" if ok else "FAIL")

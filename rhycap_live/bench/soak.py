@@ -35,7 +35,7 @@ from ..core.director import Frame
 from ..formats.mapping import default_mapping
 from ..formats.smf import Recording, load_midi, write_midi
 from ..show.watch import Watch
-from .report import banner, machine, parse, write_json
+from .report import banner, machine, parse, verdict, write_json
 
 HOURS = 3.0
 #: When the first reading is taken, seconds of show (minute 10), and the allowed growth, MB.
@@ -188,7 +188,7 @@ def report_lines(res: dict[str, Any]) -> list[str]:
     t = res["target"]
     lines.append(
         f"  target: growth <= {t['growth_mb']:g} MB: {res['growth_mb']:+.1f} MB: "
-        + ("PASS" if t["pass"] else "FAIL")
+        + verdict(t["pass"])
     )
     return lines
 

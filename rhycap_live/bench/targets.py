@@ -31,6 +31,7 @@ from typing import Any
 
 from . import engine
 from .live import EffectFactory, HeadAccent
+from .report import verdict
 
 #: The frame rate of the targets (the hit rows are also run at 120 fps).
 FPS = 60.0
@@ -83,7 +84,7 @@ class Row:
         """``PASS``, ``FAIL``, or ``n/a`` when it was not measured."""
         if self.measured is None:
             return "n/a"
-        return "PASS" if all(limit.met(self.measured) for limit in self.limits) else "FAIL"
+        return verdict(all(limit.met(self.measured) for limit in self.limits))
 
     def as_json(self) -> dict[str, Any]:
         return {

@@ -86,8 +86,6 @@ class MessageLog:
     every one ever appended, so each reader (the terminal, the window) keeps its own place
     in that count (``since``)."""
 
-    __hash__ = None  # type: ignore[assignment]
-
     def __init__(self, keep: int = MESSAGES_KEPT) -> None:
         self._kept: deque[str] = deque(maxlen=keep)
         self.told = 0
@@ -109,11 +107,6 @@ class MessageLog:
 
     def __len__(self) -> int:
         return len(self._kept)
-
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, MessageLog | list | tuple):
-            return list(self) == list(other)
-        return NotImplemented
 
 
 class Conductor:

@@ -135,7 +135,7 @@ def test_a_files_tempo_map_holds_against_taps_and_tempo_keys() -> None:
     c.set_tempo(30.0, 140.0, "fixed")  # the window's + key
     assert [c.bpm(t) for t, _ in song] == [bpm for _, bpm in song]  # the map is intact
     assert c.tempo_source == "file"
-    assert c.messages == [
+    assert list(c.messages) == [
         "tap tempo ignored: the file's tempo map sets the grid",
         "tempo change ignored: the file's tempo map sets the grid",
     ]

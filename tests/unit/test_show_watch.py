@@ -83,4 +83,4 @@ def test_the_conductors_messages_are_read_not_taken() -> None:
     watch.observe(frame, [])
     watch.observe(watch.director.advance(0.25), [])
     assert watch.shown_messages() == ["phrase plays/x.toml: not found"]
-    assert watch.conductor.messages == ["phrase plays/x.toml: not found"]
+    assert list(watch.conductor.messages) == ["phrase plays/x.toml: not found"]
