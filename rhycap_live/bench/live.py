@@ -64,11 +64,15 @@ from ..app import build_director, load_phrases
 from ..core.commands import Command, PlaySettings, script_commands
 from ..core.conductor import Conductor, HitRecord
 from ..core.director import Director, Frame
+from ..core.events import MidiEvent
 from ..core.stage import Stage
 from ..formats.mapping import default_mapping
 from ..formats.play import load_play
 from ..live.ports import PortError, PortInput, pick_api
-from ..run.source import conductor_for
+from ..run.clock import WallClock
+from ..run.loop import Run, RunSummary, run_frames
+from ..run.profile import Profile, StageTimes
+from ..run.source import PortEvents, Source, conductor_for
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
 from .report import banner, machine, parse, verdict, write_json
@@ -342,6 +346,58 @@ def latency_targets(start: float, hits: int, rng: np.random.Generator) -> list[f
     return [start + LEAD + i * HIT_EVERY + float(rng.uniform(0, HIT_JITTER)) for i in range(hits)]
 
 
+class _Probe:
+    """The benchmark's sink in the run's frame loop: per frame, when it was ready (the sink
+    observes right after ``Director.advance``) and whether it replanned; per kick (its send
+    index decoded from channel and velocity), its arrival stamp, the frame that took it and
+    the first frame that shows its effect."""
+
+    name = "probe"
+
+    def __init__(self, effect: Effect, hits: int) -> None:
+        self.effect = effect
+        self.stamp = np.full(hits, np.nan)
+        self.polled = np.full(hits, -1)  # the frame whose source handed the kick over
+        self.shown = np.full(hits, -1)  # the first frame that shows its effect
+        self.ready: list[float] = []  # time.monotonic() of each frame, advanced
+        self.planned: list[bool] = []  # whether the frame (re)planned a path
+        self.strays = 0
+        self._last = -1
+
+    def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
+        self.ready.append(time.monotonic())
+        k = len(self.planned)
+        self.planned.append(bool(frame.plans))
+        fed: list[tuple[int, HitRecord]] = []
+        for hit in hits:
+            if hit.note != KICK:
+                continue
+            i = decode(0x90 | (hit.channel - 1), hit.velocity, self._last)
+            if i >= self.stamp.size or not math.isnan(self.stamp[i]):
+                self.strays += 1
+                continue
+            self._last, self.stamp[i], self.polled[i] = i, hit.t, k
+            fed.append((i, hit))
+        for i in self.effect.shown(frame, fed):
+            if self.shown[i] < 0:
+                self.shown[i] = k
+
+    def close(self, failed: bool) -> None:
+        pass
+
+
+class _TimedEvents:
+    """The port's events, with the wall time (``time.monotonic()``) of each frame's poll."""
+
+    def __init__(self, events: PortEvents) -> None:
+        self.events = events
+        self.polls: list[float] = []
+
+    def __call__(self, t: float) -> list[MidiEvent]:
+        self.polls.append(time.monotonic())
+        return self.events(t)
+
+
 def bench_latency(
     api: int,
     troupe: Troupe,
@@ -350,106 +406,70 @@ def bench_latency(
     effect: EffectFactory = ActionStart,
     seed: int = SEED,
 ) -> dict[str, Any]:
-    """Kicks through a virtual port into the frame loop of ``rhycap-live live`` (see the
-    module's doc) at ``fps``; per kick, send -> the first frame that polled it (ready:
+    """Kicks through a virtual port into the frame loop of ``rhycap-live live``
+    (``run.loop.run_frames`` on the wall clock, the port a ``run.source.PortEvents``; see
+    the module's doc) at ``fps``; per kick, send -> the first frame that took it (ready:
     after its advance) and send -> the first frame that shows its effect."""
     mapping = default_mapping()
     director = troupe.director()
     conductor = conductor_for(director, mapping, BPM, "fixed", load_phrases(mapping))
-    probe = effect(director, conductor)
-    start = time.monotonic()
-
-    def now() -> float:
-        return time.monotonic() - start
-
+    probe = _Probe(effect(director, conductor), hits)
+    clock = WallClock()
     name = port_name(f"latency{fps:g}")
-    port = PortInput(api, name, now, virtual=True)
+    port = PortInput(api, name, clock, virtual=True)
     try:
         sender = SenderProcess(api, name)
-        start = time.monotonic()  # the show starts now (the clock `now` reads this)
+        clock.start()  # the show starts now: the port stamps arrivals on this clock
+        start = clock.origin
         sender.start(latency_targets(start, hits, np.random.default_rng(seed)), TAIL)
-        stamp = np.full(hits, np.nan)
-        polled = np.full(hits, -1)  # the frame whose poll drained the kick
-        shown = np.full(hits, -1)  # the first frame that shows its effect
-        polls: list[float] = []  # wall time of each frame's poll
-        ready: list[float] = []  # ... and of its frame, advanced
-        planned: list[bool] = []  # whether the frame (re)planned a path
-        woke: list[float] = []  # how late each frame woke after its time
-        stages: list[tuple[float, float, float]] = []  # poll, conductor + schedule, advance
-        late_frames = 0
-        last, strays, k = -1, 0, 0
-        while not sender.finished():
-            t = k / fps
-            wait = t - now()
-            if wait > 0:
-                time.sleep(wait)
-            elif wait < -1.0 / fps:
-                late_frames += 1
-            t_poll = time.monotonic()
-            woke.append(t_poll - start - t)
-            events = port.poll()
-            t_fed = time.monotonic()
-            fed: list[tuple[int, HitRecord]] = []
-            for event in events:
-                hit = conductor.feed(event)
-                if event.type != "note_on" or event.note != KICK or not event.raw:
-                    continue
-                i = decode(event.raw[0], event.velocity, last)
-                if i >= hits or not math.isnan(stamp[i]):
-                    strays += 1
-                    continue
-                last, stamp[i], polled[i] = i, event.t, k
-                if hit is not None:
-                    fed.append((i, hit))
-            director.schedule(conductor.due(t))
-            t_scheduled = time.monotonic()
-            frame = director.advance(t)
-            ready.append(time.monotonic())
-            stages.append((t_fed - t_poll, t_scheduled - t_fed, ready[-1] - t_scheduled))
-            polls.append(t_poll)
-            planned.append(bool(frame.plans))
-            for i in probe.shown(frame, fed):
-                if shown[i] < 0:
-                    shown[i] = k
-            conductor.messages.clear()
-            k += 1
+        events = _TimedEvents(PortEvents([port]))
+        summary = RunSummary(profile=Profile())
+        run = Run(director, Source(conductor, events), fps, None, [lambda: probe], clock)
+        run.stop, run.summary = sender.finished, summary
+        run_frames(run)
         sender.join()
     finally:
         port.close()
 
     sent = sender.sent
-    ready_at = np.asarray(ready)
-    poll_at = np.asarray(polls)
+    frames = len(probe.ready)
+    ready_at = np.asarray(probe.ready)
+    poll_at = np.asarray(events.polls[:frames])
+    woke = poll_at - start - np.arange(frames) / fps
+    stamp, polled, shown = probe.stamp, probe.polled, probe.shown
     got = polled >= 0
     to_frame = np.where(got, ready_at[np.maximum(polled, 0)] - sent, np.nan)
     has = shown >= 0
     to_shown = np.where(has, ready_at[np.maximum(shown, 0)] - sent, np.nan)
     at_once = np.zeros(hits, dtype=bool)
-    for i in getattr(probe, "at_once", ()):
+    for i in getattr(probe.effect, "at_once", ()):
         at_once[i] = True
-    # the first frame at or after a kick's arrival stamp: polled there, it waited no longer
+    planned = np.asarray(probe.planned, dtype=bool)
+    # the first frame at or after a kick's arrival stamp: taken there, it waited no longer
     due = np.ceil(stamp * fps - 1e-9)
+    assert summary.profile is not None
+    stages = {s.stage: s for s in summary.profile.stages()}
     return {
         "fps": fps,
         "period_ms": 1e3 / fps,
         "hits": hits,
         "received": int(got.sum()),
         "lost": int((~got).sum()),
-        "strays": strays,
-        "frames": k,
-        "late_frames": late_frames,
+        "strays": probe.strays,
+        "frames": frames,
+        "late_frames": int(np.sum(woke > 1.0 / fps)),
         "polled_late": int(np.sum(got & (polled > due))),
-        "effect": probe.label,
+        "effect": probe.effect.label,
         "shown": int(has.sum()),
         "never_shown": int(np.sum(got & ~has)),
         "at_once": int(at_once.sum()),
         "frame_work_ms": stats_ms(ready_at - poll_at),
         "woke_late_ms": stats_ms(woke),
-        "poll_ms": stats_ms([x[0] for x in stages]),
-        "schedule_ms": stats_ms([x[1] for x in stages]),
-        "advance_ms": stats_ms([x[2] for x in stages]),
-        "frames_planned": int(np.sum(planned)),
-        "frame_work_unplanned_ms": stats_ms((ready_at - poll_at)[~np.asarray(planned, dtype=bool)]),
+        "poll_ms": _stage_ms(stages["poll/feed"]),
+        "schedule_ms": _stage_ms(stages["schedule"]),
+        "advance_ms": _stage_ms(stages["advance"]),
+        "frames_planned": int(planned.sum()),
+        "frame_work_unplanned_ms": stats_ms((ready_at - poll_at)[~planned]),
         "send_to_stamp_ms": stats_ms(start + stamp - sent),
         "send_to_poll_ms": stats_ms(np.where(got, poll_at[np.maximum(polled, 0)] - sent, np.nan)),
         "send_to_frame_ms": stats_ms(to_frame),
@@ -457,6 +477,11 @@ def bench_latency(
         "send_to_shown_at_once_ms": stats_ms(to_shown[at_once]),
         "send_to_shown_waited_ms": stats_ms(to_shown[has & ~at_once]),
     }
+
+
+def _stage_ms(stage: StageTimes) -> dict[str, float | int | None]:
+    """A ``--profile`` stage as :func:`stats_ms` gives numbers (its p50, p99 to 1 %)."""
+    return {"n": stage.count, "p50": stage.p50_ms, "p99": stage.p99_ms, "max": stage.max_ms}
 
 
 # ---------------------------------------------------------------- loss in the show
@@ -708,8 +733,8 @@ def latency_lines(run: dict[str, Any]) -> list[str]:
         _stat_row(
             f"  without the {run['frames_planned']} that replanned", run["frame_work_unplanned_ms"]
         ),
-        _stat_row("  poll (RtMidi queue drained)", run["poll_ms"]),
-        _stat_row("  conductor feed + due, schedule", run["schedule_ms"]),
+        _stat_row("  source: poll, conductor feed + due", run["poll_ms"]),
+        _stat_row("  Director.schedule", run["schedule_ms"]),
         _stat_row("  Director.advance", run["advance_ms"]),
         _stat_row("frame woke after its time (sleep)", run["woke_late_ms"]),
         _stat_row("send -> next frame ready (raw)", run["send_to_frame_ms"]),

@@ -74,6 +74,13 @@ class WallClock:
         if self._origin is None:
             self._origin = self.time()
 
+    @property
+    def origin(self) -> float:
+        """The ``time()`` it started at (run time 0)."""
+        if self._origin is None:
+            raise RuntimeError("the clock has not started")
+        return self._origin
+
     def now(self) -> float:
         return 0.0 if self._origin is None else self.time() - self._origin
 

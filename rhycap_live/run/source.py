@@ -11,6 +11,7 @@ Times are seconds of run time.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from dataclasses import replace
 from typing import Protocol
 
 from ..core.commands import Command
@@ -70,8 +71,14 @@ class FileEvents:
 
 
 class PortEvents:
-    """Live ports: every port polled (each event keeps its arrival stamp), merged in time
-    order; ``t`` is not used (the ports stamp on the run's wall clock)."""
+    """Live ports: every port polled, merged in time order.
+
+    The ports stamp arrivals on the run's wall clock. The frame of time ``t`` polls them a
+    little after ``t`` (the loop wakes late by a fraction of a millisecond, or more after a
+    slow frame), so a message may be stamped after ``t``: it is stamped ``t`` instead. It
+    counts as arrived by the frame that first saw it (so that frame shows it, not the next
+    one), moving it by no more than the frame woke late; the recorder and the trace keep
+    this stamp, so a replay sees what the show saw."""
 
     def __init__(self, ports: Sequence[EventSource]) -> None:
         self.ports = list(ports)
@@ -80,6 +87,7 @@ class PortEvents:
         events: list[MidiEvent] = []
         for port in self.ports:
             events += port.poll()
+        events = [e if e.t <= t else replace(e, t=t) for e in events]
         events.sort(key=lambda e: e.t)
         return events
 

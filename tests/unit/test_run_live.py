@@ -203,3 +203,41 @@ def test_a_recording_that_cannot_be_saved_is_said_once_and_the_show_goes_on(
     assert said == [f"rhycap-live: recording: cannot save {record}: Is a directory"]
     journal = [json.loads(line) for line in journal_path(record).read_text().splitlines()]
     assert [tuple(line["raw"]) for line in journal if "raw" in line] == [r for _, r in SENDS]
+
+
+@dataclass
+class LatePort:
+    """A port polled late: what it hands over was stamped after the frame's time."""
+
+    stamps: list[float]
+    status: Status = field(default_factory=lambda: Status("late-kit"))
+
+    def poll(self) -> list[MidiEvent]:
+        out = [MidiEvent(t, "late-kit", "note_on", 10, 36, 100, raw=(0x99, 36, 100))
+               for t in self.stamps]  # fmt: skip
+        self.stamps = []
+        return out
+
+    def close(self) -> None:
+        pass
+
+
+def test_a_message_polled_for_a_frame_counts_as_arrived_by_that_frame() -> None:
+    from rhycap_live.app import OPEN_STAGE, build_director
+    from rhycap_live.run.source import PortEvents, Source, conductor_for
+
+    events = PortEvents([LatePort([0.9995, 1.0004, 1.0007])])
+    director = build_director(OPEN_STAGE)
+    source = Source(conductor_for(director, default_mapping(), 120.0, "fixed"), events)
+    hits, commands = source.due(1.0)
+    # the frame of t = 1 woke 0.7 ms late: what it polled arrived by it, in arrival order
+    assert [h.t for h in hits] == [0.9995, 1.0, 1.0]
+    assert [e.t for e in source.polled] == [0.9995, 1.0, 1.0]
+    director.schedule(commands)
+    director.advance(1.0)
+    # ... so the frame of t = 1 carries their accents (a later stamp would wait a frame)
+    assert sorted(director.accents.start[0][director.accents.amplitude[0] > 0]) == [
+        0.9995,
+        1.0,
+        1.0,
+    ]
