@@ -1,8 +1,14 @@
 """The Director: a deterministic simulation of a troupe of lions driven by timed commands.
 
 ``advance(t)`` starts every command due by ``t`` (each at its own exact time, so the result
-does not depend on the frame rate) and returns the poses of all dancers at ``t``. The same
-commands and times give the same frames, bit for bit.
+does not depend on the frame rate) and returns the poses of all dancers at ``t``. It is made
+of two parts: ``prepare(t)`` starts the action and goal commands due by ``t``, samples the
+timelines at ``t`` and solves the poses; then the accents due by ``t`` are layered on (the
+poses of the lions with new ones solved again). The live loop prepares a frame ahead, in
+the slack before its time, with what is known then; the hits it polls at the frame's time add
+their accents to that frame, and the actions they start wait for the next frame's
+``prepare`` (keyed from their own times). The same commands and times give the same frames,
+bit for bit.
 
 Dancers: lion ``k`` has the head dancer ``2k`` and the tail dancer ``2k + 1``. Shapes: ``N``
 dancers, ``J = 15`` joints; ``Frame.poses.positions (N, J, 3)`` metres, ``Frame.facing (N, 2)``
@@ -130,6 +136,19 @@ class LionStart:
     heading: float = 0.0
 
 
+@dataclass(frozen=True)
+class _Prepared:
+    """The first part of a frame (``Director.prepare``): its time, the sampled key poses
+    ``lower (N, LOWER)`` and ``upper (N, UPPER)``, the poses solved with the accents running
+    then, and the actions it started."""
+
+    t: float
+    lower: Array
+    upper: Array
+    poses: PoseBatch
+    actions: tuple[ActionRecord, ...]
+
+
 def default_starts(lions: int) -> list[LionStart]:
     """Lions side by side along x, ``LION_SPACING`` apart, centred on the origin, facing +z."""
     return [LionStart(LION_SPACING * (k - 0.5 * (lions - 1)), 0.0) for k in range(lions)]
@@ -184,8 +203,11 @@ class Director:
         self._upper = TimelineBatch(kp.head_pose(m=n), max_keys=len(GESTURE_GRAPH.nodes) + 1)
         self.stance_form = [1] * self.lions
         self.gesture_form = [1] * self.lions
+        #: The action and goal commands not started yet, and the accents not started yet.
         self._queue: list[tuple[float, int, Command]] = []
+        self._accents_due: list[tuple[float, int, AccentCommand]] = []
         self._seq = 0
+        self._prepared: _Prepared | None = None
         self.t = 0.0
         self.navigator = navigator
         self._finales = list(finales) if finales is not None else [None] * self.lions
@@ -215,6 +237,10 @@ class Director:
         for cmd in commands:
             if not 0 <= cmd.lion < self.lions:
                 raise ValueError(f"command for lion {cmd.lion}, troupe has {self.lions}")
+            if isinstance(cmd, AccentCommand):
+                heapq.heappush(self._accents_due, (cmd.t, self._seq, cmd))
+                self._seq += 1
+                continue
             if isinstance(cmd, GoalCommand) and cmd.goal is not None and self.navigator:
                 self.navigator.prefetch(cmd.goal)  # its field, before the show (goal keys)
                 heapq.heappush(self._goals_ahead, (cmd.t, self._seq, cmd.lion, cmd.goal))
@@ -224,16 +250,23 @@ class Director:
     @property
     def pending(self) -> int:
         """Number of commands not started yet."""
-        return len(self._queue)
+        return len(self._queue) + len(self._accents_due)
 
     def upcoming(self, until: float) -> list[Command]:
-        """The queued commands due by ``until`` seconds, in time order (what the show's lane
-        draws ahead of the beat; the queue is not changed)."""
-        queued = sorted(e for e in self._queue if e[0] <= until)
-        return [c for _, _, c in queued if not isinstance(c, AccentCommand)]
+        """The queued action and goal commands due by ``until`` seconds, in time order (what
+        the show's lane draws ahead of the beat; the queue is not changed)."""
+        return [c for _, _, c in sorted(e for e in self._queue if e[0] <= until)]
 
-    def advance(self, t: float) -> Frame:
-        """Start the commands due by ``t`` and return the troupe's frame at ``t`` seconds."""
+    def prepare(self, t: float) -> None:
+        """The first part of the frame at ``t`` seconds (see the module's doc): start the
+        action and goal commands due by ``t``, sample the timelines at ``t`` and solve the
+        poses with the accents running. Once per frame, before ``advance(t)`` (which calls it
+        when it was not); action commands scheduled after it wait for the next frame's,
+        whatever their time (accents do not: ``advance`` layers them on)."""
+        if self._prepared is not None:
+            if self._prepared.t != t:
+                raise ValueError(f"frame {self._prepared.t} prepared, not advanced, before {t}")
+            return
         records: list[ActionRecord] = []
         while self._queue and self._queue[0][0] <= t + _DUE_EPS:
             t_cmd = self._queue[0][0]
@@ -242,21 +275,34 @@ class Director:
                 cmd = heapq.heappop(self._queue)[2]
                 if isinstance(cmd, GoalCommand):
                     self._goal(cmd)
-                elif isinstance(cmd, AccentCommand):
-                    self.accents.add(cmd.lion, cmd.t, cmd.kind, cmd.amplitude, cmd.decay, cmd.sign)
-                else:
+                elif isinstance(cmd, ActionCommand):
                     batch.append(cmd)
             records.extend(self._start(t_cmd, batch))
         if t > self.t:
             self._period = t - self.t
-        self.t = t
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
         poses = self._accented_poses(t, lower, upper)
         if not records:
             self._plan_ahead(t)
+        self._prepared = _Prepared(t, lower, upper, poses, tuple(records))
+
+    def advance(self, t: float) -> Frame:
+        """The troupe's frame at ``t`` seconds: ``prepare(t)`` (unless done), then the
+        accents due by ``t`` layered on."""
+        self.prepare(t)
+        ready = self._prepared
+        assert ready is not None
+        self._prepared = None
+        accented: set[int] = set()
+        while self._accents_due and self._accents_due[0][0] <= t + _DUE_EPS:
+            cmd = heapq.heappop(self._accents_due)[2]
+            self.accents.add(cmd.lion, cmd.t, cmd.kind, cmd.amplitude, cmd.decay, cmd.sign)
+            accented.add(cmd.lion)
+        poses = self._reaccented(t, ready, accented) if accented else ready.poses
+        self.t = t
         plans, self._plans = tuple(self._plans), []
-        return Frame(t, poses, facing_of(lower[:, kp.FACING]), tuple(records), plans)
+        return Frame(t, poses, facing_of(ready.lower[:, kp.FACING]), ready.actions, plans)
 
     def _accented_poses(self, t: float, lower: Array, upper: Array) -> PoseBatch:
         """The troupe's poses at ``t`` with the running accents layered on: the head
@@ -264,6 +310,19 @@ class Director:
         later action, stay as they were), and the faces in ``PoseBatch.face``."""
         if not self.accents.running(t):  # between hits, most frames: nothing to layer on
             return self.solver.solve(lower, upper)
+        return self.solver.solve(lower, *self._accent_inputs(t, upper))
+
+    def _reaccented(self, t: float, ready: _Prepared, lions: set[int]) -> PoseBatch:
+        """The prepared poses with the dancers of ``lions`` (whose hits came after the
+        frame was prepared) solved again with their accents; the other rows stay."""
+        rows = self._rows(np.array(sorted(lions)))
+        part = self.solver.solve(ready.lower, *self._accent_inputs(t, ready.upper), rows)
+        return ready.poses.with_rows(rows, part)
+
+    def _accent_inputs(self, t: float, upper: Array) -> tuple[Array, Array, Array]:
+        """The solver's inputs for the accents running at ``t``: the upper key poses
+        ``(N, UPPER)`` with the heads' accents added, the tails' bends ``(N,)`` and the
+        faces ``(N, FACE)``."""
         accent = self.accents.evaluate(t)
         heads = self._heads
         upper = upper.copy()
@@ -272,7 +331,7 @@ class Director:
         bend[heads + 1] = accent.tail
         face = np.zeros((len(self.dancers), accent.face.shape[1]))
         face[heads] = accent.face
-        return self.solver.solve(lower, upper, bend, face)
+        return upper, bend, face
 
     def _plan_ahead(self, t: float) -> None:
         """In a frame that started nothing, plan ``PLANS_AHEAD`` (or more, when more are

@@ -13,7 +13,7 @@ holds the head dancer's belt.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 from numpy.typing import NDArray
@@ -90,6 +90,19 @@ class PoseBatch:
     held_rot: Array
     face: Array = field(default_factory=lambda: np.zeros((0, len(FACE))))
 
+    def with_rows(self, rows: NDArray[np.int_], part: PoseBatch) -> PoseBatch:
+        """These poses with the dancers ``rows (R,)`` replaced by ``part`` (a batch of
+        ``R``, in that order)."""
+        out = []
+        for f in fields(PoseBatch):
+            mine, theirs = getattr(self, f.name), getattr(part, f.name)
+            if f.name == "face" and mine.shape[0] != self.root.shape[0]:
+                mine = np.zeros((self.root.shape[0], theirs.shape[1]))
+            mine = mine.copy()
+            mine[rows] = theirs
+            out.append(mine)
+        return PoseBatch(*out)
+
     def face_of(self, rows: NDArray[np.int_]) -> Array:
         """``(R, FACE)`` the face channels of dancers ``rows`` (zeros when none were set)."""
         if self.face.shape[0] != self.root.shape[0]:
@@ -116,6 +129,43 @@ def limb_chains(body: Body, n: int) -> ik.LimbChain:
         hinge_max=np.full(4 * n, body.hinge_max),
         end_max=tile(end_max),
     )
+
+
+#: How many sets of rows :meth:`PoseSolver.solve` keeps the constants of (the lions a
+#: frame's hits accent: a handful of sets in a show).
+ROW_SETS_KEPT = 64
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """The troupe's constants for some of its dancers (``M`` of them): their limbs
+    (``4 M``), whether each carries a lion head ``(M,)``, each one's leader's row in the
+    whole troupe ``(M,)`` (a carrier's own), chest pitch ``(M,)``, pelvis and head tilts
+    ``(M, 3, 3)``, what the hands grip ``(M, 2, 3)`` and the grip's turn ``(M, 3, 3)``."""
+
+    chains: ik.LimbChain
+    carriers: NDArray[np.bool_]
+    lead: NDArray[np.int_]
+    chest_pitch: Array
+    pelvis_tilt: Array
+    head_tilt: Array
+    grips: Array
+    grip: Array
+
+    def take(self, rows: NDArray[np.int_]) -> _Rows:
+        """The constants of the dancers ``rows`` of these."""
+        limbs = (4 * rows[:, None] + np.arange(4)).reshape(-1)
+        chains = ik.LimbChain(*(getattr(self.chains, f.name)[limbs] for f in fields(ik.LimbChain)))
+        return _Rows(
+            chains,
+            self.carriers[rows],
+            self.lead[rows],
+            self.chest_pitch[rows],
+            self.pelvis_tilt[rows],
+            self.head_tilt[rows],
+            self.grips[rows],
+            self.grip[rows],
+        )
 
 
 class PoseSolver:
@@ -149,10 +199,29 @@ class PoseSolver:
         self.carriers = self.leaders < 0
         self.hold_distance = hold_distance
         # constant per troupe: made once, not every frame
-        self._pelvis_tilt = rot_x(self.pelvis_pitch)
-        self._lead = np.where(self.carriers, np.arange(self.n), self.leaders)
-        self._head_tilt = rot_x(self.head_pitch)
-        self._grips = np.where(self.carriers[:, None, None], HANDLES[None], BELT[None])
+        self._all = _Rows(
+            self.chains,
+            self.carriers,
+            np.where(self.carriers, np.arange(self.n), self.leaders),
+            self.chest_pitch,
+            rot_x(self.pelvis_pitch),
+            rot_x(self.head_pitch),
+            np.where(self.carriers[:, None, None], HANDLES[None], BELT[None]),
+            self.grip,
+        )
+        self._some: dict[bytes, _Rows] = {}
+
+    def _rows(self, rows: NDArray[np.int_] | None) -> _Rows:
+        """The constants of dancers ``rows`` (all when None), made once per set of rows."""
+        if rows is None:
+            return self._all
+        key = rows.tobytes()
+        got = self._some.get(key)
+        if got is None:
+            if len(self._some) >= ROW_SETS_KEPT:
+                self._some.clear()
+            got = self._some[key] = self._all.take(rows)
+        return got
 
     def solve(
         self,
@@ -160,30 +229,38 @@ class PoseSolver:
         upper: Array,
         bend: Array | None = None,
         face: Array | None = None,
+        rows: NDArray[np.int_] | None = None,
     ) -> PoseBatch:
         """Poses of all dancers from their key-pose vectors; ``bend (N,)`` (radians) bends a
         follower's chest further forward (a hit's accent echoing in the tail dancer's back),
         kept within his chest's range; ``face (N, FACE)`` is carried to the batch (zeros
-        when None)."""
-        body, n = self.body, self.n
+        when None). ``rows (R,)``: solve only those dancers (a batch of ``R``, row for row
+        what the whole batch gives them; a follower reads his leader's row of ``lower``)."""
+        c = self._rows(rows)
+        body, n = self.body, len(c.carriers)
         off = body.offsets
+        everyone = lower
+        if rows is not None:
+            lower, upper = lower[rows], upper[rows]
+            bend = None if bend is None else bend[rows]
+            face = None if face is None else face[rows]
         yaw = lower[:, kp.PELVIS_YAW]
-        pelvis_rot = rot_y(yaw) @ self._pelvis_tilt
+        pelvis_rot = rot_y(yaw) @ c.pelvis_tilt
         root = lower[:, kp.PELVIS].copy()
 
-        carry = self.carriers[:, None, None]
+        carry = c.carriers[:, None, None]
         az, el = upper[:, kp.AZIMUTH], upper[:, kp.ELEVATION]
-        lead = self._lead
+        led = everyone[c.lead]  # each dancer's leader's key pose (a carrier's own)
         # A follower leans in when the leader draws ahead and straightens when he comes
         # back, so that his hands keep hold of the belt.
-        gap = np.hypot(*(lower[lead][:, [0, 2]] - lower[:, [0, 2]]).T)
+        gap = np.hypot(*(led[:, [0, 2]] - lower[:, [0, 2]]).T)
         lean = np.clip(FOLLOW_LEAN * (gap - self.hold_distance), -0.35, 0.45)
         if bend is not None:
-            lean = lean + accented_bend(self.chest_pitch + lean, bend)
+            lean = lean + accented_bend(c.chest_pitch + lean, bend)
         chest_local = np.where(
-            carry, rot_y(0.35 * az) @ rot_x(upper[:, kp.LEAN]), rot_x(self.chest_pitch + lean)
+            carry, rot_y(0.35 * az) @ rot_x(upper[:, kp.LEAN]), rot_x(c.chest_pitch + lean)
         )
-        head_local = np.where(carry, rot_y(0.3 * az) @ rot_x(-0.3 * el), self._head_tilt)
+        head_local = np.where(carry, rot_y(0.3 * az) @ rot_x(-0.3 * el), c.head_tilt)
         chest_world = pelvis_rot @ chest_local
         chest_pos = root + pelvis_rot @ off[INDEX["chest"]]
         shoulder_mid = chest_pos + chest_world @ np.array([0.0, off[INDEX["l_shoulder"], 1], 0.0])
@@ -196,24 +273,24 @@ class PoseSolver:
         head_rot = (
             rot_y(head_yaw) @ rot_x(upper[:, kp.PITCH] - 0.5 * el) @ rot_z(-upper[:, kp.ROLL])
         )
-        lead_rot = rot_y(lower[lead, kp.PELVIS_YAW])
-        hold_centre = np.where(carry[:, :, 0], head_centre, lower[lead][:, kp.PELVIS])
+        lead_rot = rot_y(led[:, kp.PELVIS_YAW])
+        hold_centre = np.where(carry[:, :, 0], head_centre, led[:, kp.PELVIS])
         hold_rot = np.where(carry, head_rot, lead_rot)
-        grips = self._grips
+        grips = c.grips
         hands = hold_centre[:, None, :] + np.einsum("nij,nkj->nki", hold_rot, grips)
         # A follower's hands point the way he reaches: towards the leader, whichever way the
         # leader's pelvis has turned.
-        reach = lower[lead][:, [0, 2]] - lower[:, [0, 2]]
+        reach = led[:, [0, 2]] - lower[:, [0, 2]]
         reach_rot = rot_y(np.arctan2(reach[:, 0], reach[:, 1]))
         hand_frame = np.where(carry, head_rot, reach_rot)
-        hand_rot = np.repeat((hand_frame @ self.grip)[:, None], 2, axis=1)
+        hand_rot = np.repeat((hand_frame @ c.grip)[:, None], 2, axis=1)
 
         feet_pos = np.stack([lower[:, b : b + 3] for b in kp.FOOT_BASE], axis=1)
         feet_yaw = np.stack([lower[:, b + kp.FOOT_YAW] for b in kp.FOOT_BASE], axis=1)
         feet_pitch = np.stack([lower[:, b + kp.FOOT_PITCH] for b in kp.FOOT_BASE], axis=1)
         feet_rot = rot_y(feet_yaw) @ rot_x(feet_pitch)
         knee_poles = rot_y(feet_yaw) @ np.array([0.0, 0.15, 1.0])
-        elbow_poles = np.einsum("nij,kj->nki", rot_y(yaw + 0.35 * az * self.carriers), ELBOW_POLES)
+        elbow_poles = np.einsum("nij,kj->nki", rot_y(yaw + 0.35 * az * c.carriers), ELBOW_POLES)
 
         limb_root = np.empty((n, 4, 3))
         parent_rot = np.empty((n, 4, 3, 3))
@@ -229,7 +306,7 @@ class PoseSolver:
         poles = np.concatenate([elbow_poles, knee_poles], axis=1)
 
         sol = ik.solve(
-            self.chains,
+            c.chains,
             limb_root.reshape(-1, 3),
             parent_rot.reshape(-1, 3, 3),
             target.reshape(-1, 3),
@@ -241,7 +318,7 @@ class PoseSolver:
         local[:, INDEX["chest"]] = chest_local
         local[:, INDEX["head"]] = head_local
         root_local = sol.root_local.reshape(n, 4, 3, 3)
-        hinge = axis_angle(self.chains.hinge_axis, sol.hinge).reshape(n, 4, 3, 3)
+        hinge = axis_angle(c.chains.hinge_axis, sol.hinge).reshape(n, 4, 3, 3)
         end_local = sol.end_local.reshape(n, 4, 3, 3)
         for k, limb in enumerate(LIMBS):
             local[:, limb.root] = root_local[:, k]

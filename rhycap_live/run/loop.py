@@ -4,9 +4,12 @@ Frame ``k`` is at ``t = k / fps``. Each pass of the loop handles the display's e
 runs every frame due by the clock's now, back to back (file time: all of them; the wall
 clock: those whose time has come, catching up after a slow draw and never skipping one),
 and then lets the display draw the newest frame (at most once a display period). A frame:
-the source hands over its hits and the commands due, the director schedules and advances,
-and every sink observes the frame. When drawing is slow, draws are dropped, never frames, so
-the show keeps the drummer's time.
+the director prepares it with the commands known before it (``Source.ahead``,
+``Director.prepare``: on the wall clock ahead, while the loop waits for the frame's time),
+the source hands over the hits that came and what they bring, the director schedules that
+and advances (the new hits' accents), and every sink observes the frame. Preparing ahead or
+not gives the same frames, bit for bit (file time runs the same steps without the wait).
+When drawing is slow, draws are dropped, never frames, so the show keeps the drummer's time.
 """
 
 from __future__ import annotations
@@ -124,7 +127,22 @@ def run_frames(run: Run) -> RunSummary:
         if frames is None and not clock.wall:
             raise ValueError("a run on file time needs a length (seconds)")
 
-        def step(t: float) -> None:
+        ahead = {"k": -1, "seconds": 0.0}  # the frame prepared ahead, and how long it took
+
+        def prepare(k: int) -> float:
+            """``Director.prepare`` of frame ``k`` (once); returns its seconds."""
+            if ahead["k"] != k:
+                p0 = perf_counter()
+                director.schedule(source.ahead(k / fps))
+                director.prepare(k / fps)
+                ahead.update(k=k, seconds=perf_counter() - p0)
+                if profile is not None:
+                    profile.add("prepare", ahead["seconds"])
+            return ahead["seconds"]
+
+        def step(k: int) -> None:
+            t = k / fps
+            prepared = prepare(k)
             t0 = perf_counter()
             hits, commands = source.due(t)
             t1 = perf_counter()
@@ -143,7 +161,7 @@ def run_frames(run: Run) -> RunSummary:
                     s0 = perf_counter()
                     sink.observe(frame, hits)
                     profile.add(name, perf_counter() - s0)
-                profile.add("frame", perf_counter() - t0)
+                profile.add("frame", prepared + perf_counter() - t0)
             summary.add(frame, hits)
 
         clock.start()
@@ -153,7 +171,7 @@ def run_frames(run: Run) -> RunSummary:
                 break
             now = clock.now()
             while (frames is None or k < frames) and k / fps <= now + DUE_SLACK:
-                step(k / fps)
+                step(k)
                 k += 1
             if display is not None:
                 d0 = perf_counter()
@@ -162,6 +180,8 @@ def run_frames(run: Run) -> RunSummary:
                     if profile is not None:
                         profile.add("draw", perf_counter() - d0)
             if frames is None or k < frames:
+                if clock.wall:
+                    prepare(k)  # what the frame's hits cannot change, in the wait before it
                 clock.wait(k / fps)
         summary.wall_seconds = clock.now() if clock.wall else None
     return summary

@@ -123,12 +123,21 @@ class Source:
         self.cursor = cursor
         self.polled: list[MidiEvent] = []
 
+    def ahead(self, t: float) -> list[Command]:
+        """The commands due by ``t`` from what came before the frame of ``t``: the hits
+        waiting for a grid line by ``t`` (committed now: a hit that frame polls no longer
+        replaces them) and the play under the pads. The loop schedules them before
+        ``Director.prepare(t)``, so they start in that frame."""
+        commands = self.conductor.due(t)
+        if self.cursor is not None:
+            commands += self.cursor.due(self.conductor.grid, t)
+        return commands
+
     def due(self, t: float) -> tuple[list[HitRecord], list[Command]]:
-        """The hits that came by ``t`` (in arrival order) and the commands due by ``t``."""
+        """The hits that came by ``t`` (in arrival order) and the commands they bring due by
+        ``t`` (their accents; the actions they start at once wait for the next frame's
+        ``Director.prepare``), with what else came due since :meth:`ahead`."""
         conductor = self.conductor
         self.polled = self.events(t)
         hits = [h for h in (conductor.feed(e) for e in self.polled) if h is not None]
-        commands = conductor.due(t)
-        if self.cursor is not None:
-            commands += self.cursor.due(conductor.grid, t)
-        return hits, commands
+        return hits, self.ahead(t)

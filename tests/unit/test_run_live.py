@@ -19,7 +19,7 @@ from rhycap_live.formats.smf import load_midi
 from rhycap_live.live.recorder import Recorder, journal_path
 from rhycap_live.live.show import LiveOptions, PortOpener, run_live
 from rhycap_live.run.clock import WallClock
-from rhycap_live.run.loop import RunSummary
+from rhycap_live.run.loop import DUE_SLACK, RunSummary
 from rhycap_live.run.source import EventSource
 
 
@@ -53,7 +53,8 @@ class FakePort:
     _next: int = 0
 
     def poll(self) -> list[MidiEvent]:
-        now, out = self.clock.now(), []
+        # what came by the frame's time (the loop runs a frame within DUE_SLACK of it)
+        now, out = self.clock.now() + DUE_SLACK, []
         while self._next < len(self.sends) and self.sends[self._next][0] <= now:
             t, raw = self.sends[self._next]
             channel = (raw[0] & 0x0F) + 1
@@ -241,3 +242,28 @@ def test_a_message_polled_for_a_frame_counts_as_arrived_by_that_frame() -> None:
         1.0,
         1.0,
     ]
+
+
+def test_live_prepared_ahead_and_a_replay_of_its_input_give_the_same_trace_bytes(
+    tmp_path: Path,
+) -> None:
+    """On the wall clock the loop prepares each frame ahead (``Director.prepare`` while it
+    waits); on file time it runs the same steps without waiting. The same events at the same
+    times give the same frames, hits and actions, byte for byte."""
+    from rhycap_live.core.commands import PlaySettings
+    from rhycap_live.formats.smf import Recording
+
+    settings = PlaySettings(tempo_bpm=100.0)
+    live_trace, replay_trace = tmp_path / "live.jsonl", tmp_path / "replay.jsonl"
+    summary, _ = live_run(RunOptions(settings=settings, seconds=4.0, trace=live_trace))
+    assert summary.profile is None
+    after = WallClock(lambda: 0.0, started=True)
+    after.time = lambda: 1e9  # the port polled once, after every send
+    events = tuple(FakePort(after, SENDS).poll())
+    recording = Recording(events, ((0.0, 100.0),), 4.0, "fake-kit")
+    replay(recording, default_mapping(), RunOptions(settings, seconds=4.0, trace=replay_trace))
+    live_lines = live_trace.read_text().splitlines()
+    replay_lines = replay_trace.read_text().splitlines()
+    assert live_lines[1:] == replay_lines[1:]  # all but the header (what the input was)
+    kinds = {json.loads(line)["type"] for line in live_lines[1:]}
+    assert {"hit", "action", "frame"} <= kinds
