@@ -11,9 +11,10 @@ so every message received is matched to its send and every missing one counted.
 
 - **latency** (:func:`bench_latency`), at 60 and at 120 fps: our
   :class:`~rhycap_live.live.ports.PortInput` (RtMidi's own C++ queue, drained every frame)
-  in the frame loop of ``rhycap-live live`` in the main thread (wait for the wall clock to
-  reach the frame's time, poll, ``Conductor.feed``, ``Conductor.due``,
-  ``Director.schedule``, ``Director.advance``): a troupe of ``lions`` lions on a stage
+  in the frame loop of ``rhycap-live live`` (``run.loop.run_frames`` on the wall clock:
+  prepare the frame while waiting for its time, then poll, ``Conductor.feed``,
+  ``Conductor.due``, ``Director.schedule``, ``Director.advance``): a troupe of ``lions``
+  lions on a stage
   (:func:`rhycap_live.bench.planner.troupe_stage`; lions 1.. walk
   ``plays/procession.toml``, lion 0 dances to the kit), the default mapping's conductor on a
   fixed 150 BPM grid. One kick every ``HIT_EVERY`` s at a random phase (lion 0 is free for
@@ -465,6 +466,7 @@ def bench_latency(
         "at_once": int(at_once.sum()),
         "frame_work_ms": stats_ms(ready_at - poll_at),
         "woke_late_ms": stats_ms(woke),
+        "prepare_ms": _stage_ms(stages["prepare"]),
         "poll_ms": _stage_ms(stages["poll/feed"]),
         "schedule_ms": _stage_ms(stages["schedule"]),
         "advance_ms": _stage_ms(stages["advance"]),
@@ -729,6 +731,7 @@ def latency_lines(run: dict[str, Any]) -> list[str]:
         f"  {'per kick, ms':<40}  {'p50':>8}  {'p99':>8}  {'max':>8}",
         _stat_row("send -> RtMidi arrival stamp", run["send_to_stamp_ms"]),
         _stat_row("send -> poll (waits for the frame)", run["send_to_poll_ms"]),
+        _stat_row("prepared ahead, while waiting (per frame)", run["prepare_ms"]),
         _stat_row("frame work (poll..advance), per frame", run["frame_work_ms"]),
         _stat_row(
             f"  without the {run['frames_planned']} that replanned", run["frame_work_unplanned_ms"]

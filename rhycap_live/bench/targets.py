@@ -11,8 +11,11 @@ loss at 10,000 messages a second                       0 hits lost
 =====================================================  ==============================
 
 The hit rows are measured at 60 and at 120 fps (:mod:`rhycap_live.bench.live`); what "shows
-its effect" means is :data:`HIT_EFFECT` (today the step the kick triggers starts; the raw
-rows give the first frame that polled the kick, the best any effect can do). The live rows
+its effect" means is :data:`HIT_EFFECT` (the lion head carries the hit's accent; the raw
+rows give the first frame that polled the kick, the best any effect can do). The loop
+prepares each frame while it waits for the frame's time (``Director.prepare``), so the work
+between the poll and the frame is the hits' accents only; the frame-work rows count all of
+a frame's work, prepared ahead or not. The live rows
 need a MIDI system: when none runs and ``jackd`` is installed, a JACK server with the dummy
 driver is started for them (and stopped after). Timings depend on the machine and on what
 else runs on it: the table reports, it does not test.
@@ -201,8 +204,9 @@ def live_rows(res: Mapping[str, Any]) -> list[Row]:
         when = "all at once" if waited == 0 else f"{waited} waited for their sixteenth line"
         note = (
             f"send -> first frame ready where {run['effect']}: {run['shown']} of"
-            f" {run['hits']} kicks ({when}); frame work p99"
-            f" {_cell(run['frame_work_ms']['p99'])} ms ({run['frames_planned']} frames replanned)"
+            f" {run['hits']} kicks ({when}); frame work after the poll p99"
+            f" {_cell(run['frame_work_ms']['p99'])} ms, prepared ahead while waiting p99"
+            f" {_cell(run['prepare_ms']['p99'])} ms ({run['frames_planned']} frames replanned)"
         )
         rows.append(Row(f"hit -> shown, {res['lions']} lions, {fps:g} fps", limit, shown, note))
         rows.append(

@@ -61,6 +61,7 @@ def _run(fps: float, shown_p99: float) -> dict[str, Any]:
     return {
         "fps": fps, "hits": 10, "shown": 10, "at_once": 4, "effect": "its action starts",
         "frames_planned": 3, "frame_work_ms": _stats(1.0, 2.0, 3.0),
+        "prepare_ms": _stats(2.0, 4.0, 5.0),
         "send_to_shown_ms": _stats(9.0, shown_p99, shown_p99 + 1),
         "send_to_frame_ms": _stats(8.0, 12.0, 13.0),
     }  # fmt: skip
