@@ -19,21 +19,39 @@ from .body import INDEX, PARENTS, Body
 Array = NDArray[np.float64]
 
 
-def forward(body: Body, root: Array, local: Array) -> tuple[Array, Array]:
-    """World joint positions ``(N, J, 3)`` and rotations ``(N, J, 3, 3)`` of a batch of poses.
+def _levels() -> tuple[tuple[Array, Array], ...]:
+    """The joints below the pelvis by depth in the tree, each level's joints ``(K,)`` and
+    their parents ``(K,)`` (a parent is always a level up)."""
+    depth = [0] * len(PARENTS)
+    for j in range(1, len(PARENTS)):
+        depth[j] = depth[PARENTS[j]] + 1
+    out = []
+    for d in range(1, max(depth) + 1):
+        joints = np.array([j for j in range(len(PARENTS)) if depth[j] == d])
+        out.append((joints, np.array([PARENTS[j] for j in joints])))
+    return tuple(out)
 
-    The loop runs over the 15 joints (a constant), each step one batched numpy product over
-    all ``N`` dancers.
-    """
+
+#: Joints by depth: the skeleton is four levels deep, so forward kinematics is four batched
+#: products over all dancers and the level's joints (each joint's product as a loop over
+#: the joints would compute it: the same numbers, bit for bit).
+LEVELS = _levels()
+
+
+def forward(body: Body, root: Array, local: Array) -> tuple[Array, Array]:
+    """World joint positions ``(N, J, 3)`` and rotations ``(N, J, 3, 3)`` of a batch of poses
+    (one batched product per level of the skeleton, over all ``N`` dancers)."""
     n = root.shape[0]
     positions = np.empty((n, len(PARENTS), 3))
     world = np.empty((n, len(PARENTS), 3, 3))
     positions[:, 0] = root
     world[:, 0] = local[:, 0]
-    for j in range(1, len(PARENTS)):
-        p = PARENTS[j]
-        positions[:, j] = positions[:, p] + world[:, p] @ body.offsets[j]
-        world[:, j] = world[:, p] @ local[:, j]
+    for joints, parents in LEVELS:
+        above = world[:, parents]
+        positions[:, joints] = positions[:, parents] + (above @ body.offsets[joints][..., None])[
+            ..., 0
+        ]
+        world[:, joints] = above @ local[:, joints]
     return positions, world
 
 

@@ -26,7 +26,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-from .rotations import axis_angle, normalize
+from .rotations import axis_angle, cross, norm, normalize
 
 Array = NDArray[np.float64]
 
@@ -75,6 +75,7 @@ class IKSolution:
     Attributes:
         root_local: ``(M, 3, 3)`` root rotation relative to the parent's world rotation.
         hinge: ``(M,)`` hinge flexion, radians.
+        hinge_rot: ``(M, 3, 3)`` the hinge joint's rotation (``hinge`` about the hinge axis).
         end_local: ``(M, 3, 3)`` end rotation relative to the lower segment.
         mid: ``(M, 3)`` world position of the elbow/knee.
         end: ``(M, 3)`` world position reached by the wrist/ankle.
@@ -83,6 +84,7 @@ class IKSolution:
 
     root_local: Array
     hinge: Array
+    hinge_rot: Array
     end_local: Array
     mid: Array
     end: Array
@@ -102,12 +104,13 @@ def reach_range(chain: LimbChain) -> tuple[Array, Array]:
 def _perpendicular(v: Array) -> Array:
     """Some unit vector perpendicular to each unit ``v`` ``(M, 3)``."""
     helper = np.where(np.abs(v[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
-    return normalize(np.cross(v, helper))
+    return normalize(cross(v, helper))
 
 
 def _limit_rotation(m: Array, max_angle: Array) -> tuple[Array, NDArray[np.bool_]]:
     """Rotations ``(M, 3, 3)`` with their angle capped at ``max_angle`` ``(M,)``."""
-    cos = np.clip((np.trace(m, axis1=1, axis2=2) - 1.0) * 0.5, -1.0, 1.0)
+    trace = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]  # np.trace's sum, in its order
+    cos = np.clip((trace - 1.0) * 0.5, -1.0, 1.0)
     angle = np.arccos(cos)
     over = angle > max_angle + 1e-12
     if not np.any(over):
@@ -147,7 +150,7 @@ def solve(
     """
     lo, hi = chain.reach
     d = target - root
-    dist = np.linalg.norm(d, axis=1)
+    dist = norm(d)
     down = parent_rot @ _DOWN
     axis = normalize(d, fallback=down)
     reach = np.clip(dist, lo, hi)
@@ -161,10 +164,13 @@ def solve(
 
     # Swivel: the unit direction u, perpendicular to the axis, towards which the mid joint lies.
     u = pole - np.sum(pole * axis, axis=1, keepdims=True) * axis
-    u = np.where((np.linalg.norm(u, axis=1) > 1e-9)[:, None], u, _perpendicular(axis))
+    flat = norm(u) <= 1e-9  # the pole along the limb: any perpendicular will do
+    if flat.any():
+        u = u.copy()
+        u[flat] = _perpendicular(axis[flat])
     u = normalize(u)
     phi = np.broadcast_to(np.asarray(swivel, dtype=np.float64), (root.shape[0],))
-    u = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * np.cross(axis, u)
+    u = np.cos(phi)[:, None] * u + np.sin(phi)[:, None] * cross(axis, u)
 
     upper_dir = cos_alpha[:, None] * axis + sin_alpha[:, None] * u
     # The lower bone bends away from u in the plane (axis, u); this stays unit and well
@@ -173,7 +179,7 @@ def solve(
     mid = root + a[:, None] * upper_dir
 
     # Upper segment frame: local (-y, bend, -y x bend) -> world (upper_dir, bend_dir, ...).
-    world = np.stack([upper_dir, bend_dir, np.cross(upper_dir, bend_dir)], axis=-1)
+    world = np.stack([upper_dir, bend_dir, cross(upper_dir, bend_dir)], axis=-1)
     upper_rot = world @ chain.rest_frame_t
     hinge_rot = axis_angle(chain.hinge_axis, hinge)
     lower_rot = upper_rot @ hinge_rot
@@ -184,6 +190,7 @@ def solve(
     return IKSolution(
         root_local=np.swapaxes(parent_rot, 1, 2) @ upper_rot,
         hinge=hinge,
+        hinge_rot=hinge_rot,
         end_local=end_local,
         mid=mid,
         end=end,

@@ -22,7 +22,7 @@ from . import fk, ik
 from . import keypose as kp
 from .accent import FACE, accented_bend
 from .body import INDEX, LIMBS, Body
-from .rotations import axis_angle, rot_x, rot_y, rot_z
+from .rotations import rot_x, rot_y, rot_z
 
 Array = NDArray[np.float64]
 
@@ -267,11 +267,12 @@ class PoseSolver:
 
         # Lion head (carriers) or the leader's belt (followers): hand targets (N, 2, 3).
         head_yaw = yaw + az
-        head_dir = rot_y(head_yaw) @ np.array([0.0, 0.0, 1.0])
+        head_turn = rot_y(head_yaw)
+        head_dir = head_turn @ np.array([0.0, 0.0, 1.0])
         head_dir = np.cos(el)[:, None] * head_dir + np.sin(el)[:, None] * np.array([0.0, 1.0, 0.0])
         head_centre = shoulder_mid + upper[:, kp.REACH, None] * head_dir
         head_rot = (
-            rot_y(head_yaw) @ rot_x(upper[:, kp.PITCH] - 0.5 * el) @ rot_z(-upper[:, kp.ROLL])
+            head_turn @ rot_x(upper[:, kp.PITCH] - 0.5 * el) @ rot_z(-upper[:, kp.ROLL])
         )
         lead_rot = rot_y(led[:, kp.PELVIS_YAW])
         hold_centre = np.where(carry[:, :, 0], head_centre, led[:, kp.PELVIS])
@@ -288,8 +289,9 @@ class PoseSolver:
         feet_pos = np.stack([lower[:, b : b + 3] for b in kp.FOOT_BASE], axis=1)
         feet_yaw = np.stack([lower[:, b + kp.FOOT_YAW] for b in kp.FOOT_BASE], axis=1)
         feet_pitch = np.stack([lower[:, b + kp.FOOT_PITCH] for b in kp.FOOT_BASE], axis=1)
-        feet_rot = rot_y(feet_yaw) @ rot_x(feet_pitch)
-        knee_poles = rot_y(feet_yaw) @ np.array([0.0, 0.15, 1.0])
+        feet_turn = rot_y(feet_yaw)
+        feet_rot = feet_turn @ rot_x(feet_pitch)
+        knee_poles = feet_turn @ np.array([0.0, 0.15, 1.0])
         elbow_poles = np.einsum("nij,kj->nki", rot_y(yaw + 0.35 * az * c.carriers), ELBOW_POLES)
 
         limb_root = np.empty((n, 4, 3))
@@ -318,7 +320,7 @@ class PoseSolver:
         local[:, INDEX["chest"]] = chest_local
         local[:, INDEX["head"]] = head_local
         root_local = sol.root_local.reshape(n, 4, 3, 3)
-        hinge = axis_angle(c.chains.hinge_axis, sol.hinge).reshape(n, 4, 3, 3)
+        hinge = sol.hinge_rot.reshape(n, 4, 3, 3)
         end_local = sol.end_local.reshape(n, 4, 3, 3)
         for k, limb in enumerate(LIMBS):
             local[:, limb.root] = root_local[:, k]

@@ -104,10 +104,28 @@ def to_euler_zxy(m: Array) -> Array:
     return np.stack([rz, rx, ry], axis=-1)
 
 
+def cross(a: Array, b: Array) -> Array:
+    """Cross products ``(..., 3)`` of ``a`` and ``b`` (broadcast): ``np.cross``'s products
+    and differences in its order, so the same numbers, without its axis handling (which
+    costs more than the arithmetic on a troupe's few rows)."""
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out: Array = np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=-1)
+    return out
+
+
+def norm(v: Array, keepdims: bool = False) -> Array:
+    """Euclidean lengths of ``v`` ``(..., k)`` over its last axis (``np.linalg.norm``'s sum
+    of squares, so the same numbers, without its dispatch)."""
+    squares = np.add.reduce(v * v, axis=-1, keepdims=True)
+    out: Array = np.sqrt(squares if keepdims else squares[..., 0])
+    return out
+
+
 def normalize(v: Array, fallback: Array | None = None) -> Array:
     """Unit vectors of ``v`` ``(..., k)``; where ``|v|`` is ~0, ``fallback`` (or zeros)."""
     v = np.asarray(v, dtype=np.float64)
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    n = norm(v, keepdims=True)
     safe = n > _EPS
     out = v / np.where(safe, n, 1.0)
     if fallback is not None:
