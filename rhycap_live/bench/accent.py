@@ -46,7 +46,7 @@ from ..formats.smf import Recording, load_midi
 from ..formats.stage import load_stage
 from ..run.source import conductor_for
 from ..scene.lion_head import JAW_ANGLE, expression
-from .report import banner, machine, parse, verdict, write_json
+from .report import banner, machine, parse, spread_ms, verdict, write_json
 
 Array = NDArray[np.float64]
 
@@ -269,16 +269,13 @@ def summary(marks: Sequence[HitMark], fps: float) -> dict[str, Any]:
     visible = sum(m.visible for m in marks)
     budget = 1e3 / fps + TARGET_SLACK_MS
 
-    def pct(q: float) -> float | None:
-        return float(np.percentile(answered, q)) if answered.size else None
-
     return {
         "fps": fps,
         "hits": len(marks),
         "visible": visible,
         "share": visible / len(marks) if marks else None,
         "unanswered": len(marks) - int(answered.size),
-        "latency_ms": {"p50": pct(50), "p99": pct(99), "max": pct(100)},
+        "latency_ms": spread_ms(answered),
         "frames_max": int(frames.max()) if frames.size else None,
         "budget_ms": budget,
     }

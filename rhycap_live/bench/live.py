@@ -76,7 +76,7 @@ from ..run.profile import Profile, StageTimes
 from ..run.source import PortEvents, Source, conductor_for
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
-from .report import banner, machine, parse, verdict, write_json
+from .report import banner, machine, parse, spread_ms, verdict, write_json
 from .sender import INDEX_SPACE, KICK, SenderProcess
 
 #: Frame rates of the latency runs.
@@ -228,17 +228,8 @@ def busy_loop(director: Director, sender: SenderProcess, drain: Callable[[], obj
 
 
 def stats_ms(seconds: Sequence[float] | np.ndarray) -> dict[str, float | int | None]:
-    """p50, p99 and max in milliseconds (None when there is nothing to measure)."""
-    a = np.asarray(seconds, dtype=np.float64)
-    a = a[np.isfinite(a)] * 1e3
-    if not a.size:
-        return {"n": 0, "p50": None, "p99": None, "max": None}
-    return {
-        "n": int(a.size),
-        "p50": float(np.percentile(a, 50)),
-        "p99": float(np.percentile(a, 99)),
-        "max": float(a.max()),
-    }
+    """p50, p99 and max in milliseconds of durations in seconds (``report.spread_ms``)."""
+    return spread_ms(np.asarray(seconds, dtype=np.float64) * 1e3)
 
 
 def _receipts(sent: np.ndarray, got: list[tuple[float, int, int]]) -> tuple[np.ndarray, int, int]:

@@ -21,11 +21,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..core.events import MidiEvent
 from ..live.recorder import Recorder
-from .report import banner, machine, parse, verdict, write_json
+from .report import banner, machine, parse, spread_ms, verdict, write_json
 from .soak import BPM, groove
 
 FPS = 60.0
@@ -60,15 +58,15 @@ def bench_record(hours: float, seconds: float, folder: Path) -> dict[str, Any]:
     start = time.perf_counter()
     recorder.close()
     close_s = time.perf_counter() - start
-    ms = np.array(costs)
-    worst = float(ms.max())
+    ms = spread_ms(costs)
+    worst = float(ms["max"] or 0.0)
     return {
         "hours": hours,
         "seconds": seconds,
         "messages": k,
         "frames": len(costs),
-        "p50_ms": float(np.percentile(ms, 50)),
-        "p99_ms": float(np.percentile(ms, 99)),
+        "p50_ms": ms["p50"],
+        "p99_ms": ms["p99"],
         "max_ms": worst,
         "close_s": close_s,
         "file_bytes": (folder / "bench.mid").stat().st_size,

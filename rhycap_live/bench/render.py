@@ -37,7 +37,7 @@ from ..core.mapping import Mapping
 from ..formats.play import load_play
 from .engine import plays_dir
 from .planner import PROCESSION, troupe_stage
-from .report import verdict
+from .report import spread_ms, verdict
 
 LIONS = (1, 8)
 SIZE = (1280, 720)
@@ -104,8 +104,8 @@ def bench_render_case(lions: int, frames: int, size: tuple[int, int] = SIZE) -> 
         "cpu_outside_gl_ms_p95": float(np.percentile(cpu, 95)),
         "gl_ms_median": float(np.median(gl)),
         "read_ms_median": float(np.median(read)),
-        "offline_ms": _spread(total),
-        "window_ms": _spread(drawn),
+        "offline_ms": spread_ms(total),
+        "window_ms": spread_ms(drawn),
         "blank": blank,
         "renderer": renderer,
     }
@@ -128,10 +128,6 @@ def window_draw_ms(show: Show, sim: list[Frame], size: tuple[int, int]) -> list[
     finally:
         window.close()
     return out
-
-
-def _spread(ms: list[float]) -> dict[str, float]:
-    return {"p50": float(np.median(ms)), "p99": float(np.percentile(ms, 99)), "max": max(ms)}
 
 
 class NoOpenGL(RuntimeError):

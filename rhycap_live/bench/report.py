@@ -54,3 +54,18 @@ def write_json(path: Path | None, data: dict[str, Any]) -> None:
 def verdict(ok: bool | None) -> str:
     """A target's verdict: ``PASS``, ``FAIL``, or ``-`` when it was not measured."""
     return "-" if ok is None else ("PASS" if ok else "FAIL")
+
+
+def spread_ms(ms: Sequence[float] | np.ndarray) -> dict[str, float | int | None]:
+    """``n``, p50, p99 and max of durations in milliseconds (NaN and infinities left out;
+    None when there is nothing to measure): how every benchmark reports a distribution."""
+    a = np.asarray(ms, dtype=np.float64)
+    a = a[np.isfinite(a)]
+    if not a.size:
+        return {"n": 0, "p50": None, "p99": None, "max": None}
+    return {
+        "n": int(a.size),
+        "p50": float(np.percentile(a, 50)),
+        "p99": float(np.percentile(a, 99)),
+        "max": float(a.max()),
+    }
