@@ -64,7 +64,6 @@ TARGET_SLACK_MS = 3.0
 #: The bundled session and its stage; the Groove sessions (if there) replay on the open stage.
 SESSION = "courtyard_jam"
 SESSION_STAGE = "courtyard"
-GROOVE = Path(__file__).resolve().parents[3] / "shared" / "data" / "groove"
 FPS = (60.0, 120.0)
 
 
@@ -290,9 +289,17 @@ def session_marks(
     return hit_marks(recording, default_mapping(), stage, fps, accent, seconds)
 
 
-def groove_sessions() -> list[Path]:
-    """The Groove MIDI sessions in ``../shared/data/groove`` (none when it is absent)."""
-    return sorted(GROOVE.rglob("*.mid")) if GROOVE.is_dir() else []
+def default_groove() -> Path | None:
+    """``../shared/data/groove`` beside a source checkout of the project (the Groove MIDI
+    Dataset's sessions); None from an installed package, or when it is absent."""
+    project = Path(__file__).resolve().parents[2]
+    folder = project.parent / "shared" / "data" / "groove"
+    return folder if (project / "pyproject.toml").is_file() and folder.is_dir() else None
+
+
+def groove_sessions(folder: Path | None) -> list[Path]:
+    """The MIDI files under ``folder`` (none when it is None or absent), in name order."""
+    return sorted(folder.rglob("*.mid")) if folder is not None and folder.is_dir() else []
 
 
 def groove_marks(
@@ -305,10 +312,11 @@ def groove_marks(
 # -- the report -----------------------------------------------------------------------------
 
 
-def bench_accent(quick: bool = False) -> dict[str, Any]:
+def bench_accent(quick: bool = False, groove_folder: Path | None = None) -> dict[str, Any]:
     """Every number of the report: the bundled session at 60 and 120 fps, and without
-    accents (``--accent 0``, for comparison), and the Groove sessions at 60 fps (their
-    first 20 s; 8 s each and only two of them when ``quick``)."""
+    accents (``--accent 0``, for comparison), and the Groove sessions under
+    ``groove_folder`` at 60 fps (their first 20 s; 8 s each and only two of them when
+    ``quick``)."""
     seconds = 12.0 if quick else None
     out: dict[str, Any] = {"session": SESSION, "rows": []}
     for fps in FPS:
@@ -317,13 +325,14 @@ def bench_accent(quick: bool = False) -> dict[str, Any]:
         )
     baseline = summary(session_marks(60.0, 0.0, seconds), 60.0)
     out["rows"].append({"what": f"{SESSION} --accent 0", "baseline": True, **baseline})
-    groove = groove_sessions()[: 2 if quick else None]
+    groove = groove_sessions(groove_folder)[: 2 if quick else None]
     marks: list[HitMark] = []
     for path in groove:
         marks += groove_marks(path, 60.0, None, 8.0 if quick else 20.0)
     if groove:
         row = summary(marks, 60.0)
         out["rows"].append({"what": f"groove ({len(groove)} sessions)", **row})
+    out["groove_folder"] = None if groove_folder is None else str(groove_folder)
     return out
 
 
@@ -337,6 +346,11 @@ def report_lines(res: dict[str, Any]) -> list[str]:
         "  latency: hit -> first frame whose head pose differs; target p99 <= a frame + "
         f"{TARGET_SLACK_MS:g} ms",
     ]
+    if not any(row["what"].startswith("groove") for row in res["rows"]):
+        lines.append(
+            "  groove: no sessions (--groove DIR: a folder of .mid files, such as the Groove"
+            " MIDI Dataset's)"
+        )
     for row in res["rows"]:
         lat = row["latency_ms"]
         share = row["share"]
@@ -365,12 +379,21 @@ def _parser() -> argparse.ArgumentParser:
         description="Does every drum hit mark the lion, and in which frame?",
     )
     parser.add_argument("--quick", action="store_true", help="the first seconds only")
+    parser.add_argument(
+        "--groove",
+        metavar="DIR",
+        type=Path,
+        default=default_groove(),
+        help="a folder of drum sessions (.mid) to measure too (default: ../shared/data/groove"
+        " beside a checkout)",
+    )
     parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
     return parser
 
 
 def run(argv: Sequence[str] | None = None) -> int:
-    """``rhycap-live bench accent [--quick] [--json FILE]``: prints the report; 0 when it
+    """``rhycap-live bench accent [--quick] [--groove DIR] [--json FILE]``: prints the
+    report; 0 when it
     ran (targets met or not), 2 on bad arguments, 1 when the bundled session is missing."""
     args = parse(_parser(), argv)
     if isinstance(args, int):
@@ -378,7 +401,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     out: dict[str, Any] = {"machine": machine(), "quick": args.quick}
     banner("accent benchmark", args.quick, out["machine"])
     try:
-        out["accent"] = bench_accent(args.quick)
+        out["accent"] = bench_accent(args.quick, args.groove)
     except FileNotFoundError as exc:
         print(f"rhycap-live bench accent: {exc}", file=sys.stderr)
         return 1

@@ -7,6 +7,7 @@ import math
 import re
 from collections.abc import Iterator
 from functools import cache
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -363,5 +364,20 @@ def test_bench_accent_is_a_bench_entry_and_reports_pass_and_fail() -> None:
     marks.append(bench.HitMark(0.2, "gesture", None, None, 0.0, 0.0, 0.0))
     row = {"what": "made up", **bench.summary(marks, FPS)}
     assert row["share"] == pytest.approx(0.99) and row["unanswered"] == 1
-    (line,) = bench.report_lines({"rows": [row]})[3:]
+    lines = bench.report_lines({"rows": [row]})
+    assert "groove: no sessions (--groove DIR" in lines[3]  # none measured: how to add them
+    (line,) = lines[4:]
     assert "marked  99.0% PASS" in line and line.count("FAIL") == 1  # one hit unanswered
+
+
+def test_bench_accent_finds_the_groove_sessions_beside_a_checkout_or_where_told(
+    tmp_path: Path,
+) -> None:
+    default = bench.default_groove()
+    beside = Path(bench.__file__).resolve().parents[3] / "shared" / "data" / "groove"
+    assert default == (beside if beside.is_dir() else None)
+    (tmp_path / "a" / "b").mkdir(parents=True)
+    for name in ("a/b/2.mid", "a/1.mid", "notes.txt"):
+        (tmp_path / name).write_bytes(b"")
+    assert bench.groove_sessions(tmp_path) == [tmp_path / "a/1.mid", tmp_path / "a/b/2.mid"]
+    assert bench.groove_sessions(None) == [] == bench.groove_sessions(tmp_path / "gone")
