@@ -48,9 +48,9 @@ def forward(body: Body, root: Array, local: Array) -> tuple[Array, Array]:
     world[:, 0] = local[:, 0]
     for joints, parents in LEVELS:
         above = world[:, parents]
-        positions[:, joints] = positions[:, parents] + (above @ body.offsets[joints][..., None])[
-            ..., 0
-        ]
+        positions[:, joints] = (
+            positions[:, parents] + (above @ body.offsets[joints][..., None])[..., 0]
+        )
         world[:, joints] = above @ local[:, joints]
     return positions, world
 

@@ -271,9 +271,7 @@ class PoseSolver:
         head_dir = head_turn @ np.array([0.0, 0.0, 1.0])
         head_dir = np.cos(el)[:, None] * head_dir + np.sin(el)[:, None] * np.array([0.0, 1.0, 0.0])
         head_centre = shoulder_mid + upper[:, kp.REACH, None] * head_dir
-        head_rot = (
-            head_turn @ rot_x(upper[:, kp.PITCH] - 0.5 * el) @ rot_z(-upper[:, kp.ROLL])
-        )
+        head_rot = head_turn @ rot_x(upper[:, kp.PITCH] - 0.5 * el) @ rot_z(-upper[:, kp.ROLL])
         lead_rot = rot_y(led[:, kp.PELVIS_YAW])
         hold_centre = np.where(carry[:, :, 0], head_centre, led[:, kp.PELVIS])
         hold_rot = np.where(carry, head_rot, lead_rot)
