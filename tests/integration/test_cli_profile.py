@@ -28,9 +28,10 @@ def test_a_run_prints_every_stage_of_its_frame_loop(tmp_path: Path) -> None:
     for line in lines[start + 2 :]:
         *name, count, p50, p99, top = line.split()
         rows[" ".join(name)] = (int(count), float(p50), float(p99), float(top))
-    assert list(rows) == ["poll/feed", "schedule", "advance", "sink trace", "sink glTF", "frame"]
+    stages = ["prepare", "poll/feed", "schedule", "advance", "sink trace", "sink glTF", "frame"]
+    assert list(rows) == stages
     for name, (count, p50, p99, top) in rows.items():
         assert count == 121, name  # every frame of 2 s at 60 fps
         assert 0.0 <= p50 <= p99 <= top < 2000.0, name
-    assert rows["frame"][1] >= rows["advance"][1]  # the whole frame holds its stages
-    assert rows["advance"][1] > 0.0
+    assert rows["frame"][1] >= rows["prepare"][1]  # the whole frame holds its stages
+    assert rows["prepare"][1] > rows["advance"][1] > 0.0  # no hits: the poses were prepared
