@@ -111,9 +111,10 @@ def run_live(
     clock = clock if clock is not None else WallClock()
     clock.start()
     # the MIDI API is picked once (each try opens a client), and only when a port needs it
-    # (-1: none picked, as no part of this run opens a port)
-    api = pick_api(live.midi_api)[1] if ports is None or live.drums_out is not None else -1
-    opener = ports if ports is not None else open_ports(live, api)
+    # (None: no part of this run opens a port)
+    needs_api = ports is None or live.drums_out is not None
+    api = pick_api(live.midi_api)[1] if needs_api else None
+    opener = ports if ports is not None else open_ports(live, _picked(api))
     plays = [play] if play is not None else []
     stage = resolve_stage(options, plays) or OPEN_STAGE
     director = build_director(stage)
@@ -138,7 +139,8 @@ def run_live(
             sinks.append(lambda: RecorderSink(record, bpm, source, clock))
         if live.drums_out is not None:
             drums = live.drums_out
-            sinks.append(lambda: DrumsOutSink(api, drums, cursor, conductor, mapping, clock))
+            out_api = _picked(api)
+            sinks.append(lambda: DrumsOutSink(out_api, drums, cursor, conductor, mapping, clock))
         sinks.append(lambda: TerminalReport(inputs, conductor))
         show = Show(
             director,
@@ -155,6 +157,12 @@ def run_live(
         run = assemble(show, source, options, header, view, sinks, stage, options.seconds)
         run.stop = stack.enter_context(_Stop()).requested
         return run_frames(run)
+
+
+def _picked(api: int | None) -> int:
+    """The MIDI API picked for a port (picked whenever a port is opened)."""
+    assert api is not None, "a port needs a MIDI API"
+    return api
 
 
 def _tempo(play: Play | None, settings: PlaySettings) -> tuple[float, str]:
