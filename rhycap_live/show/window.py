@@ -13,7 +13,6 @@ gives the same trace unless someone presses a key. The window brings the run's w
 from __future__ import annotations
 
 import math
-import time
 from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
@@ -118,7 +117,6 @@ class ShowWindow:
         self._last_draw = -math.inf
         #: Wall times of the recent draws (the draw rate) and what each took, ms.
         self.draws: deque[float] = deque(maxlen=round(4 * draw_rate * RATE_SECONDS) + 1)
-        self.draw_ms: deque[float] = deque(maxlen=1024)
         #: The time of the frame last drawn, seconds (None before the first draw).
         self.drawn_t: float | None = None
         self._press: tuple[float, float] | None = None
@@ -152,9 +150,7 @@ class ShowWindow:
         self._last_draw = now
         self.draws.append(now)
         self.view.hud.draw_rate = self.draw_rate(now)
-        t0 = time.perf_counter()
         self.draw()
-        self.draw_ms.append(1e3 * (time.perf_counter() - t0))
         self.drawn_t = self.watch.frame.t
         return True
 

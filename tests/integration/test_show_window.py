@@ -9,6 +9,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -356,10 +357,15 @@ def slow_window(show: Show, windows: list[object]) -> object:
     from rhycap_live.show.window import ShowWindow
 
     class Slow(ShowWindow):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.took: list[float] = []  # what each draw took, seconds
+
         def draw(self) -> None:
             t0 = time.perf_counter()
             super().draw()
             time.sleep(max(0.0, SLOW_DRAW - (time.perf_counter() - t0)))
+            self.took.append(time.perf_counter() - t0)
 
     window = Slow(show, (320, 200), visible=False)
     windows.append(window)
@@ -381,9 +387,11 @@ def check_kept_time(windows: list[object], summary: object, seconds: float) -> N
     assert summary.frames == round(seconds * fps) + 1  # type: ignore[attr-defined]
     assert window.drawn_t is not None
     assert summary.seconds - window.drawn_t <= 2 / fps + 1e-9  # type: ignore[attr-defined]
-    draws = len(window.draw_ms)
+    took = getattr(window, "took")  # noqa: B009  (the slow window's own record)
+    draws = summary.draws  # type: ignore[attr-defined]
+    assert draws == len(took)
     assert 2 * seconds <= draws <= seconds / SLOW_DRAW + 1  # it drew on, dropping draws
-    assert min(window.draw_ms) >= 1e3 * SLOW_DRAW
+    assert min(took) >= SLOW_DRAW
     assert "slow display" in window.view.hud.rate.text  # the HUD says so
 
 
