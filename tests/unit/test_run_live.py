@@ -267,3 +267,33 @@ def test_live_prepared_ahead_and_a_replay_of_its_input_give_the_same_trace_bytes
     assert live_lines[1:] == replay_lines[1:]  # all but the header (what the input was)
     kinds = {json.loads(line)["type"] for line in live_lines[1:]}
     assert {"hit", "action", "frame"} <= kinds
+
+
+def test_a_pad_on_a_line_of_the_play_under_the_pads_takes_the_step_of_the_play(
+    tmp_path: Path,
+) -> None:
+    """``live --play``: a kick just before a line on which the play steps is quantised to
+    that line; it and the play's step come due before the frame is prepared, in one batch,
+    and the pad wins (the drum leads the lion)."""
+    from rhycap_live.formats.bundled import PLAY, bundled_file
+    from rhycap_live.formats.play import load_play
+
+    play = load_play(bundled_file(PLAY, "procession"))
+
+    def run(sends: list[tuple[float, tuple[int, ...]]], trace: Path) -> list[dict]:
+        time = ManualTime()
+
+        def opener(stack: contextlib.ExitStack, clock: WallClock) -> list[EventSource]:
+            return [FakePort(clock, sends)]
+
+        live = LiveOptions(virtual=("fake-kit",))
+        options = RunOptions(seconds=4.0, trace=trace)
+        run_live(default_mapping(), play, options, live, None, opener, WallClock(time, time.sleep))
+        return [a for a in lines(trace) if a["type"] == "action" and a["dancer"] == 0]
+
+    alone = [a for a in run([], tmp_path / "play.jsonl") if a["kind"] == "stance"]
+    line = alone[3]["t_start"]
+    assert alone[3]["source"] == "play"
+    kicked = run([(line - 0.01, (0x99, 36, 100))], tmp_path / "kick.jsonl")
+    (at_line,) = [a for a in kicked if a["kind"] == "stance" and a["t_start"] == line]
+    assert at_line["source"] == "midi"
