@@ -46,7 +46,7 @@ from ..formats.smf import Recording, load_midi
 from ..formats.stage import load_stage
 from ..run.source import conductor_for
 from ..scene.lion_head import JAW_ANGLE, expression
-from .report import banner, machine, parse, spread_ms, verdict, write_json
+from .report import banner, bench_parser, machine, parse, spread_ms, verdict, write_json
 
 Array = NDArray[np.float64]
 
@@ -374,11 +374,11 @@ def report_lines(res: dict[str, Any]) -> list[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="rhycap-live bench accent",
-        description="Does every drum hit mark the lion, and in which frame?",
+    parser = bench_parser(
+        "rhycap-live bench accent",
+        "Does every drum hit mark the lion, and in which frame?",
+        "the first seconds only",
     )
-    parser.add_argument("--quick", action="store_true", help="the first seconds only")
     parser.add_argument(
         "--groove",
         metavar="DIR",
@@ -387,7 +387,6 @@ def _parser() -> argparse.ArgumentParser:
         help="a folder of drum sessions (.mid) to measure too (default: ../shared/data/groove"
         " beside a checkout)",
     )
-    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
     return parser
 
 

@@ -42,7 +42,7 @@ from ..core.rotations import axis_angle, euler_zxy
 from ..core.script import Play
 from ..formats import bundled
 from ..formats.play import load_play
-from .report import banner, machine, parse, verdict, write_json
+from .report import banner, bench_parser, machine, parse, verdict, write_json
 
 Array = NDArray[np.float64]
 
@@ -432,9 +432,10 @@ def _ik_lines(res: dict[str, Any]) -> list[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="rhycap-live bench",
-        description="Benchmark the motion engine and the batched IK (against ikpy).",
+    parser = bench_parser(
+        "rhycap-live bench",
+        "Benchmark the motion engine and the batched IK (against ikpy).",
+        "few frames and repeats (a smoke run, for tests)",
     )
     parser.add_argument(
         "what",
@@ -445,10 +446,6 @@ def _parser() -> argparse.ArgumentParser:
         " table; live needs a running JACK server or ALSA sequencer, so only `bench live` runs"
         " it; targets starts a JACK dummy server for its live rows when none runs)",
     )
-    parser.add_argument(
-        "--quick", action="store_true", help="few frames and repeats (a smoke run, for tests)"
-    )
-    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
     return parser
 
 

@@ -76,7 +76,7 @@ from ..run.profile import Profile, StageTimes
 from ..run.source import PortEvents, Source, conductor_for
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
-from .report import banner, machine, parse, spread_ms, verdict, write_json
+from .report import banner, bench_parser, machine, parse, spread_ms, verdict, write_json
 from .sender import INDEX_SPACE, KICK, SenderProcess
 
 #: Frame rates of the latency runs.
@@ -784,15 +784,11 @@ def report_lines(res: dict[str, Any]) -> list[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="rhycap-live bench live",
-        description="Benchmark the live MIDI input path (needs a JACK server or ALSA).",
+    return bench_parser(
+        "rhycap-live bench live",
+        "Benchmark the live MIDI input path (needs a JACK server or ALSA).",
+        f"{QUICK_HITS} kicks per frame rate, not {HITS}",
     )
-    parser.add_argument(
-        "--quick", action="store_true", help=f"{QUICK_HITS} kicks per frame rate, not {HITS}"
-    )
-    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
-    return parser
 
 
 def run(argv: Sequence[str] | None = None) -> int:

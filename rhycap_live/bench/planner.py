@@ -42,7 +42,6 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import metadata
-from pathlib import Path
 from types import ModuleType
 from typing import Any
 
@@ -58,7 +57,7 @@ from ..core.planner import NF1_UNREACHED, Planner
 from ..core.stage import Circle, GoalKey, LionSpec, Stage
 from ..formats.play import load_play
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
-from .report import banner, machine, parse, verdict, write_json
+from .report import banner, bench_parser, machine, parse, verdict, write_json
 
 Array = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -859,16 +858,12 @@ def report_lines(res: dict[str, Any]) -> list[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="rhycap-live bench planner",
-        description="Benchmark the path planner (against pathfinding's A* and scipy's BFS)"
-        " and the director on a stage.",
+    return bench_parser(
+        "rhycap-live bench planner",
+        "Benchmark the path planner (against pathfinding's A* and scipy's BFS) and the"
+        " director on a stage.",
+        "few repeats, no A* at 512x512, small troupes",
     )
-    parser.add_argument(
-        "--quick", action="store_true", help="few repeats, no A* at 512x512, small troupes"
-    )
-    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
-    return parser
 
 
 def run(argv: Sequence[str] | None = None) -> int:

@@ -23,7 +23,7 @@ from typing import Any
 
 from ..core.events import MidiEvent
 from ..live.recorder import Recorder
-from .report import banner, machine, parse, spread_ms, verdict, write_json
+from .report import banner, bench_parser, machine, parse, spread_ms, verdict, write_json
 from .soak import BPM, groove
 
 FPS = 60.0
@@ -86,13 +86,11 @@ def report_lines(res: dict[str, Any]) -> list[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="rhycap-live bench record", description=__doc__.split("\n")[0]
+    parser = bench_parser(
+        "rhycap-live bench record", __doc__.split("\n")[0], "5 minutes, then 3 s timed"
     )
     parser.add_argument("--hours", type=float, default=1.0, help="show recorded before timing")
     parser.add_argument("--seconds", type=float, default=20.0, help="show timed, seconds")
-    parser.add_argument("--quick", action="store_true", help="5 minutes, then 3 s timed")
-    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
     return parser
 
 

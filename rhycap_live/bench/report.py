@@ -27,6 +27,15 @@ def machine() -> dict[str, Any]:
     }
 
 
+def bench_parser(prog: str, description: str, quick: str) -> argparse.ArgumentParser:
+    """A benchmark's options: ``--quick`` (``quick`` says what a quick run does) and
+    ``--json FILE``, which every benchmark has; it adds its own to the parser."""
+    parser = argparse.ArgumentParser(prog=prog, description=description)
+    parser.add_argument("--quick", action="store_true", help=quick)
+    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
+    return parser
+
+
 def parse(parser: argparse.ArgumentParser, argv: Sequence[str] | None) -> argparse.Namespace | int:
     """The parsed options, or the exit status argparse asked for (2 on bad arguments)."""
     try:

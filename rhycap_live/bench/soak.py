@@ -35,7 +35,7 @@ from ..core.director import Frame
 from ..formats.mapping import default_mapping
 from ..formats.smf import Recording, load_midi, write_midi
 from ..show.watch import Watch
-from .report import banner, machine, parse, verdict, write_json
+from .report import banner, bench_parser, machine, parse, verdict, write_json
 
 HOURS = 3.0
 #: When the first reading is taken, seconds of show (minute 10), and the allowed growth, MB.
@@ -194,13 +194,11 @@ def report_lines(res: dict[str, Any]) -> list[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="rhycap-live bench soak", description=__doc__.split("\n")[0]
+    parser = bench_parser(
+        "rhycap-live bench soak", __doc__.split("\n")[0], "15 minutes at 4 fps (a smoke run)"
     )
     parser.add_argument("--hours", type=float, default=HOURS, help="the session's length")
     parser.add_argument("--fps", type=float, default=60.0, help="the replay's frames a second")
-    parser.add_argument("--quick", action="store_true", help="15 minutes at 4 fps (a smoke run)")
-    parser.add_argument("--json", metavar="FILE", type=Path, help="also write the numbers here")
     return parser
 
 

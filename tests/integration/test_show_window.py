@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 import pytest
 from jack_sender import open_sender
+from manual_time import ManualTime
 
 from rhycap_live.app import RunOptions, Show, run_plays
 from rhycap_live.core.conductor import HitRecord
@@ -27,19 +28,6 @@ pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("headless_gl")]
 REPO = Path(__file__).resolve().parents[2]
 SNEAKING = REPO / "plays" / "sneaking_lion.toml"
 COURTYARD = REPO / "plays" / "stages" / "courtyard.toml"
-
-
-class ManualClock:
-    """A wall clock that moves only when the window sleeps."""
-
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
-
-    def sleep(self, seconds: float) -> None:
-        self.now += max(seconds, 1e-4)
 
 
 Step = tuple[float, Callable[["object"], None]]
@@ -72,7 +60,7 @@ def run_window(
                 pending.pop(0)[1](self)
 
     def factory(show: Show) -> Scripted:
-        manual = ManualClock()
+        manual = ManualTime(100.0)
         clock = WallClock(manual, manual.sleep)
         window = Scripted(show, size, clock=clock, visible=False, draw_rate=8.0)
         windows.append(window)

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
+from manual_time import ManualTime
 
 from rhycap_live.app import RunOptions, Show, View, ViewFactory, replay
 from rhycap_live.core.events import MidiEvent
@@ -21,19 +22,6 @@ from rhycap_live.live.show import LiveOptions, PortOpener, run_live
 from rhycap_live.run.clock import WallClock
 from rhycap_live.run.loop import DUE_SLACK, RunSummary
 from rhycap_live.run.source import EventSource
-
-
-class ManualTime:
-    """Seconds that move only when the run sleeps."""
-
-    def __init__(self) -> None:
-        self.now = 50.0
-
-    def __call__(self) -> float:
-        return self.now
-
-    def sleep(self, seconds: float) -> None:
-        self.now += max(seconds, 1e-4)
 
 
 @dataclass
