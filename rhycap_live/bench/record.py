@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import sys
 import tempfile
 import time
 from collections.abc import Sequence
@@ -101,7 +102,9 @@ def run(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     if not (math.isfinite(args.hours) and args.hours >= 0 and args.seconds > 0):
-        print("rhycap-live bench record: --hours must be >= 0 and --seconds positive")
+        print(
+            "rhycap-live bench record: --hours must be >= 0 and --seconds positive", file=sys.stderr
+        )
         return 2
     m = machine()
     banner("record benchmark", args.quick, m)

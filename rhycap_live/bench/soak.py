@@ -21,6 +21,7 @@ import gc
 import math
 import os
 import resource
+import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -209,7 +210,7 @@ def run(argv: Sequence[str] | None = None) -> int:
     if isinstance(args, int):
         return args
     if not (math.isfinite(args.hours) and args.hours > 0 and args.fps > 0):
-        print("rhycap-live bench soak: --hours and --fps must be positive")
+        print("rhycap-live bench soak: --hours and --fps must be positive", file=sys.stderr)
         return 2
     m = machine()
     banner("soak benchmark", args.quick, m)
