@@ -127,18 +127,19 @@ def run_frames(run: Run) -> RunSummary:
         if frames is None and not clock.wall:
             raise ValueError("a run on file time needs a length (seconds)")
 
-        ahead = {"k": -1, "seconds": 0.0}  # the frame prepared ahead, and how long it took
+        prepared_k, prepared_s = -1, 0.0  # the frame prepared last, and how long it took
 
         def prepare(k: int) -> float:
             """``Director.prepare`` of frame ``k`` (once); returns its seconds."""
-            if ahead["k"] != k:
+            nonlocal prepared_k, prepared_s
+            if prepared_k != k:
                 p0 = perf_counter()
                 director.schedule(source.ahead(k / fps))
                 director.prepare(k / fps)
-                ahead.update(k=k, seconds=perf_counter() - p0)
+                prepared_k, prepared_s = k, perf_counter() - p0
                 if profile is not None:
-                    profile.add("prepare", ahead["seconds"])
-            return ahead["seconds"]
+                    profile.add("prepare", prepared_s)
+            return prepared_s
 
         def step(k: int) -> None:
             t = k / fps
