@@ -70,26 +70,34 @@ class FileEvents:
         return list(self.events[start : self.cursor])
 
 
+#: How far after a frame's time a message polled for the frame may have arrived and still
+#: count for it, seconds: the loop wakes a fraction of a millisecond late.
+POLLED_LATE_S = 0.002
+
+
 class PortEvents:
     """Live ports: every port polled, merged in time order.
 
     The ports stamp arrivals on the run's wall clock. The frame of time ``t`` polls them a
-    little after ``t`` (the loop wakes late by a fraction of a millisecond, or more after a
-    slow frame), so a message may be stamped after ``t``: it is stamped ``t`` instead. It
-    counts as arrived by the frame that first saw it (so that frame shows it, not the next
-    one), moving it by no more than the frame woke late; the recorder and the trace keep
-    this stamp, so a replay sees what the show saw."""
+    little after ``t`` (the loop wakes late by a fraction of a millisecond), so a message may
+    be stamped just after ``t``: up to ``POLLED_LATE_S`` after, it is stamped ``t`` and
+    counts for that frame (so that frame shows it, not the next one). Later ones (the loop
+    catching up after a stall polls long after ``t``) wait, with their stamps, for the
+    frame they belong to. The recorder and the trace keep the stamps handed over, so a
+    replay sees what the show saw."""
 
     def __init__(self, ports: Sequence[EventSource]) -> None:
         self.ports = list(ports)
+        self._held: list[MidiEvent] = []  # polled, but for a later frame
 
     def __call__(self, t: float) -> list[MidiEvent]:
-        events: list[MidiEvent] = []
+        events = self._held
         for port in self.ports:
             events += port.poll()
-        events = [e if e.t <= t else replace(e, t=t) for e in events]
-        events.sort(key=lambda e: e.t)
-        return events
+        events.sort(key=lambda e: e.t)  # stable: a port's own order is kept
+        now = [e for e in events if e.t <= t + POLLED_LATE_S]
+        self._held = events[len(now) :]
+        return [e if e.t <= t else replace(e, t=t) for e in now]
 
 
 def conductor_for(

@@ -215,13 +215,16 @@ def test_a_message_polled_for_a_frame_counts_as_arrived_by_that_frame() -> None:
     from rhycap_live.app import OPEN_STAGE, build_director
     from rhycap_live.run.source import PortEvents, Source, conductor_for
 
-    events = PortEvents([LatePort([0.9995, 1.0004, 1.0007])])
+    port = LatePort([0.9995, 1.0004, 1.0007, 1.009])
+    events = PortEvents([port])
     director = build_director(OPEN_STAGE)
     source = Source(conductor_for(director, default_mapping(), 120.0, "fixed"), events)
     hits, commands = source.due(1.0)
-    # the frame of t = 1 woke 0.7 ms late: what it polled arrived by it, in arrival order
+    # the frame of t = 1 woke 0.7 ms late: what it polled arrived by it, in arrival order;
+    # the loop ran late by more for the last one (catching up): it waits for its own frame
     assert [h.t for h in hits] == [0.9995, 1.0, 1.0]
     assert [e.t for e in source.polled] == [0.9995, 1.0, 1.0]
+    assert events(1.005) == [] and [e.t for e in events(1.0 + 1 / 60)] == [1.009]
     director.schedule(commands)
     director.advance(1.0)
     # ... so the frame of t = 1 carries their accents (a later stamp would wait a frame)
