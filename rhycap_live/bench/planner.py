@@ -39,7 +39,7 @@ import math
 import sys
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from types import ModuleType
@@ -56,8 +56,9 @@ from ..core.navigation import PlanLike
 from ..core.planner import NF1_UNREACHED, Planner
 from ..core.stage import Circle, GoalKey, LionSpec, Stage
 from ..formats.play import load_play
+from ..run.loop import AHEAD_BUDGET_S
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
-from .report import banner, bench_parser, machine, parse, verdict, write_json
+from .report import banner, bench_parser, machine, parse, spread_ms, verdict, write_json
 
 Array = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -593,17 +594,25 @@ def troupe_stage(
     raise RuntimeError(f"no seed in {seed}..{seed + MAX_ATTEMPTS - 1} gave paths for all lions")
 
 
+def _within(until: float) -> Callable[[], bool]:
+    """Whether ``time.perf_counter()`` has not reached ``until`` yet (a work-ahead budget)."""
+    return lambda: time.perf_counter() < until
+
+
 def bench_director(
     stage: Stage,
     seconds: float = DIRECTOR_SECONDS,
     fps: float = DEFAULT_FPS,
     warmup: int = WARMUP_FRAMES,
+    ahead: bool = True,
 ) -> dict[str, Any]:
-    """Time ``Director.advance`` for the troupe of ``stage`` walking the procession (repeated
-    to cover ``seconds``) at ``fps``. The director is built as ``rhycap-live play`` builds it
-    (:func:`rhycap_live.app.build_director`); its planner is then wrapped to count and time
-    the replans made during the timed frames. ``warmup`` frames run first on a throwaway
-    director (untimed)."""
+    """Time the frames of the troupe of ``stage`` walking the procession (repeated to cover
+    ``seconds``) at ``fps``: ``Director.advance`` and, with ``ahead``, the work ahead the
+    live loop does in the wait after it (``Director.work_ahead`` for at most
+    ``run.loop.AHEAD_BUDGET_S``), both counted in the frame. The director is built as
+    ``rhycap-live play`` builds it (:func:`rhycap_live.app.build_director`); its planner
+    is then wrapped to count and time the replans made during the timed frames. ``warmup``
+    frames run first on a throwaway director (untimed)."""
     if fps <= 0 or seconds <= 0:
         raise ValueError("fps and seconds must be > 0")
     play = load_play(plays_dir() / PROCESSION)
@@ -633,12 +642,17 @@ def bench_director(
     counter = CountingPlanner(inner)
     nav.planner = counter
     times = np.empty(frames)
+    ahead_times = np.zeros(frames)
     kind = np.zeros(frames, dtype=np.int64)  # 0 nothing started, 1 actions, 2 (re)plans
     traced = 0
     for k in range(frames):
         t = k / fps
         t0 = clock()
         frame = director.advance(t)
+        if ahead:
+            t1 = clock()
+            director.work_ahead(_within(t1 + AHEAD_BUDGET_S))
+            ahead_times[k] = clock() - t1
         times[k] = clock() - t0
         traced += len(frame.plans)
         kind[k] = 2 if frame.plans else (1 if frame.actions else 0)
@@ -666,6 +680,9 @@ def bench_director(
             for code, name in enumerate(("quiet", "actions", "plans"))
         },
         "ms_mean": float(ms.mean()),
+        "ahead": ahead,
+        "ahead_ms": spread_ms(ahead_times * 1e3),
+        "taken_ahead": director.taken_ahead,
         "fps": frames / total,
         "plans": counter.plans,
         "plans_failed": counter.failed,
@@ -787,7 +804,7 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
         f" {first['grid'][0]}x{first['grid'][1]} with {first['obstacles']} discs;",
         "  lions in rows at the south end, each to its place at the north end (moved at the"
         f" goal keys, beats {', '.join(f'{b:g}' for b in GOAL_KEYS)}); timing Director.advance"
-        " (replans included)",
+        " and the work ahead in the wait after it (replans included)",
         "  fps = frames / time in advance; plans = Planner.plan calls in the timed frames"
         " (their total ms and share of the time);",
         "  setup = build_director and scheduling (grid build, the goals' NF1 fields, each lion's"
@@ -815,11 +832,18 @@ def troupe_frame_work(
     lions: int = FRAME_LIONS, seconds: float = DIRECTOR_SECONDS
 ) -> dict[str, Any]:
     """The frame-work row of issue 10's budget table: ``lions`` lions on the troupe stage
-    with moving goals, ``seconds`` of the procession at 60 fps, ``Director.advance`` timed
-    (replans included). Returns ``lions``, ``p50_ms``, ``p99_ms``, ``max_ms``,
-    ``plan_share`` (of the frame time), ``p99_target_ms``, ``max_target_ms`` and ``pass``."""
-    r = bench_director(troupe_stage(lions), seconds)
+    with moving goals, ``seconds`` of the procession at 60 fps, ``Director.advance`` and the
+    work ahead in the wait after it timed (replans included). Returns ``lions``, ``p50_ms``,
+    ``p99_ms``, ``max_ms``, ``plan_share`` (of the frame time), ``ahead_ms`` (the work ahead
+    alone), ``taken_ahead``, ``without_ahead`` (p50/p99/max of the same frames run without
+    working ahead, in the same run), ``p99_target_ms``, ``max_target_ms`` and ``pass``."""
+    stage = troupe_stage(lions)
+    r = bench_director(stage, seconds)
+    bare = bench_director(stage, seconds, ahead=False)
     return {
+        "ahead_ms": r["ahead_ms"],
+        "taken_ahead": r["taken_ahead"],
+        "without_ahead": {"p50": bare["ms_median"], "p99": bare["ms_p99"], "max": bare["ms_max"]},
         "lions": lions,
         "p50_ms": r["ms_median"],
         "p99_ms": r["ms_p99"],
@@ -846,9 +870,18 @@ def frame_lines(rows: list[dict[str, Any]]) -> list[str]:
         f" ms: {verdict_text}",
         f"  max ms by frame: {shown} (quiet: nothing started; plans: a plan line traced);"
         f" replans {100 * r['plan_share']:.0f}% of the time; NF1 fields filled before the show"
-        f" {r['fields_setup']}, in the frames {r['fields_in_frames']}; goal plans made ahead in"
-        f" quiet frames {r['plans_ahead_used']} of {r['goal_keys']}",
+        f" {r['fields_setup']}, in the frames {r['fields_in_frames']}; goal plans made ahead"
+        f" {r['plans_ahead_used']} of {r['goal_keys']}",
+        f"  work ahead in the wait after each frame (at most {AHEAD_BUDGET_S * 1e3:g} ms, counted"
+        f" in the frame): {_spread(r['ahead_ms'])}; instants started ahead and taken over by"
+        f" their frame: {r['taken_ahead']}",
     ]
+
+
+def _spread(ms: dict[str, Any]) -> str:
+    if ms.get("p99") is None:
+        return "none"
+    return f"p50 {ms['p50']:.2f} ms, p99 {ms['p99']:.2f} ms, max {ms['max']:.2f} ms"
 
 
 def report_lines(res: dict[str, Any]) -> list[str]:

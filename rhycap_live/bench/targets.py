@@ -32,6 +32,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ..run.loop import AHEAD_BUDGET_S
 from . import engine
 from .live import EffectFactory, HeadAccent
 from .report import verdict
@@ -107,6 +108,10 @@ def stats(ms: Mapping[str, Any] | None) -> dict[str, float | None] | None:
     return {key: ms.get(key) for key in ("p50", "p99", "max")}
 
 
+def _ms(value: float | None) -> str:
+    return "-" if value is None else f"{value:.2f} ms"
+
+
 def _cell(value: float | None) -> str:
     return "-" if value is None else f"{value:.2f}"
 
@@ -147,8 +152,10 @@ def table_lines(rows: Sequence[Row]) -> list[str]:
 
 def planning_row(quick: bool) -> Row:
     """Frame work of 32 lions on the troupe stage with moving goals, replans included: the
-    planner benchmark's ``troupe_frame_work`` (``Director.advance`` timed frame by frame
-    walking the procession; a quick run is too short to reach the goal keys)."""
+    planner benchmark's ``troupe_frame_work`` (``Director.advance`` and the work ahead in
+    the wait after it, as the live loop does them, timed frame by frame walking the
+    procession; a quick run is too short to reach the goal keys). The note gives the same
+    frames without working ahead, measured in the same run."""
     from . import planner as planner_bench
 
     limits = (Limit("p99", P99_MS), Limit("max", MAX_MS))
@@ -156,9 +163,14 @@ def planning_row(quick: bool) -> Row:
     seconds = PLANNING_SECONDS[1] if quick else PLANNING_SECONDS[0]
     r = planner_bench.troupe_frame_work(PLANNING_LIONS, seconds)
     measured = {"p50": r["p50_ms"], "p99": r["p99_ms"], "max": r["max_ms"]}
+    ahead, bare = r["ahead_ms"], r["without_ahead"]
     note = (
-        f"Director.advance, {seconds:g} s of the procession with moving goals; replans"
-        f" {100 * r['plan_share']:.0f}% of the frame time"
+        f"Director.advance and the work ahead in the wait after it (at most"
+        f" {AHEAD_BUDGET_S * 1e3:g} ms: the next instant's steps and plans, taken over by its"
+        f" frame {r['taken_ahead']} times; work ahead alone p99 {_ms(ahead['p99'])}, max"
+        f" {_ms(ahead['max'])}), {seconds:g} s of the procession with moving goals; replans"
+        f" {100 * r['plan_share']:.0f}% of the frame time. The same frames without working"
+        f" ahead: p50 {_ms(bare['p50'])}, p99 {_ms(bare['p99'])}, max {_ms(bare['max'])}"
     )
     return Row(what, limits, measured, note)
 

@@ -21,11 +21,12 @@ accent (``core.accent``) is layered on the pose from the hit's own time, not qua
 
 from __future__ import annotations
 
+import copy
 import heapq
-import math
 from collections import defaultdict, deque
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Generator, Iterable, Sequence
 from dataclasses import dataclass
+from typing import TypeAlias, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +53,12 @@ from .script import ScriptAction
 from .timeline import TimelineBatch
 
 Array = NDArray[np.float64]
+_T = TypeVar("_T")
+#: Work that may pause between its parts (``yield``) and returns ``T`` at the end: starting
+#: an instant's commands (see ``Director.work_ahead``); run at once with :func:`_finish`.
+_Work: TypeAlias = Generator[None, None, _T]
+#: A queued command: its time, its place in the order of scheduling, the command.
+_Entry = tuple[float, int, Command]
 
 #: Distance L from the head dancer's pelvis to the tail dancer's, metres.
 TAIL_DISTANCE = 0.78
@@ -63,9 +70,6 @@ _PRECEDENCE = {"midi": 0, "key": 0, "finale": 1, "play": 2, "phrase": 2}
 GOAL_STEP = 2.5
 #: Commands due within this much of ``t`` count as due (guards float rounding of k / fps).
 _DUE_EPS = 1e-9
-#: Plans made ahead per quiet frame for goal commands whose start is already known (see
-#: ``Director._plan_ahead``).
-PLANS_AHEAD = 1
 #: How many skipped commands the director keeps (for tests and tools; a show runs for hours).
 SKIPPED_KEPT = 256
 
@@ -149,6 +153,44 @@ class _Prepared:
     actions: tuple[ActionRecord, ...]
 
 
+@dataclass
+class _Ahead:
+    """The next instant's commands started ahead of their time on a fork of the director
+    (``Director.work_ahead``): the instant ``t``, its queue entries (taken off the queue
+    while the fork owns them), the fork, and its work; ``records`` once the work is done,
+    ``failed`` when it raised (the instant is then started at its time, as if never tried,
+    and raises there)."""
+
+    t: float
+    entries: list[_Entry]
+    fork: Director
+    work: _Work[list[ActionRecord]]
+    records: list[ActionRecord] | None = None
+    failed: bool = False
+
+    def step(self) -> bool:
+        """Run the work to its next pause; True when it is done (or failed)."""
+        if self.records is not None or self.failed:
+            return True
+        try:
+            next(self.work)
+        except StopIteration as end:
+            self.records = end.value
+        except Exception:  # the instant's own start, at its time, reports it
+            self.failed = True
+        return self.records is not None or self.failed
+
+
+def _finish(work: _Work[_T]) -> _T:
+    """Run ``work`` to its end, without pausing; its result."""
+    while True:
+        try:
+            next(work)
+        except StopIteration as end:
+            result: _T = end.value
+            return result
+
+
 def default_starts(lions: int) -> list[LionStart]:
     """Lions side by side along x, ``LION_SPACING`` apart, centred on the origin, facing +z."""
     return [LionStart(LION_SPACING * (k - 0.5 * (lions - 1)), 0.0) for k in range(lions)]
@@ -204,10 +246,15 @@ class Director:
         self.stance_form = [1] * self.lions
         self.gesture_form = [1] * self.lions
         #: The action and goal commands not started yet, and the accents not started yet.
-        self._queue: list[tuple[float, int, Command]] = []
+        self._queue: list[_Entry] = []
         self._accents_due: list[tuple[float, int, AccentCommand]] = []
         self._seq = 0
         self._prepared: _Prepared | None = None
+        self._ahead: _Ahead | None = None  # the next instant, started ahead (``work_ahead``)
+        #: Instants started ahead (``work_ahead``) that their frame took over, and those a
+        #: command for them (or before them) made the director start again at their time.
+        self.taken_ahead = 0
+        self.dropped_ahead = 0
         self.t = 0.0
         self.navigator = navigator
         self._finales = list(finales) if finales is not None else [None] * self.lions
@@ -217,7 +264,6 @@ class Director:
         self._homes = [(s.x, s.z) for s in starts]
         self._plans: list[PlanRecord] = []
         self._goals_ahead: list[tuple[float, int, int, tuple[float, float]]] = []
-        self._period = 0.0  # seconds between the last two frames (for ``_plan_ahead``)
         self._busy: dict[tuple[int, str], float] = {}
         #: The hits' accents running on each lion (layered on the pose in ``advance``).
         self.accents = AccentState(self.lions)
@@ -241,6 +287,8 @@ class Director:
                 heapq.heappush(self._accents_due, (cmd.t, self._seq, cmd))
                 self._seq += 1
                 continue
+            if self._ahead is not None and cmd.t <= self._ahead.t:
+                self._drop_ahead()  # it comes before or with the instant started ahead
             if isinstance(cmd, GoalCommand) and cmd.goal is not None and self.navigator:
                 self.navigator.prefetch(cmd.goal)  # its field, before the show (goal keys)
                 heapq.heappush(self._goals_ahead, (cmd.t, self._seq, cmd.lion, cmd.goal))
@@ -250,12 +298,14 @@ class Director:
     @property
     def pending(self) -> int:
         """Number of commands not started yet."""
-        return len(self._queue) + len(self._accents_due)
+        ahead = 0 if self._ahead is None else len(self._ahead.entries)
+        return len(self._queue) + len(self._accents_due) + ahead
 
     def upcoming(self, until: float) -> list[Command]:
         """The queued action and goal commands due by ``until`` seconds, in time order (what
         the show's lane draws ahead of the beat; the queue is not changed)."""
-        return [c for _, _, c in sorted(e for e in self._queue if e[0] <= until)]
+        queued = [*self._queue, *(self._ahead.entries if self._ahead is not None else ())]
+        return [c for _, _, c in sorted(e for e in queued if e[0] <= until)]
 
     def prepare(self, t: float) -> None:
         """The first part of the frame at ``t`` seconds (see the module's doc): start the
@@ -268,23 +318,27 @@ class Director:
                 raise ValueError(f"frame {self._prepared.t} prepared, not advanced, before {t}")
             return
         records: list[ActionRecord] = []
+        ahead = self._ahead
+        if ahead is not None and ahead.t <= t + _DUE_EPS:  # it comes before every queued one
+            self._ahead = None
+            if ahead.failed:
+                records.extend(_finish(self._instant(ahead.t, ahead.entries)))
+            else:
+                while not ahead.step():
+                    pass
+                if ahead.failed:  # in its last part: start it here, where it raises
+                    records.extend(_finish(self._instant(ahead.t, ahead.entries)))
+                else:
+                    records.extend(self._adopt(ahead))
         while self._queue and self._queue[0][0] <= t + _DUE_EPS:
             t_cmd = self._queue[0][0]
-            batch: list[ActionCommand] = []
+            entries = []
             while self._queue and self._queue[0][0] == t_cmd:
-                cmd = heapq.heappop(self._queue)[2]
-                if isinstance(cmd, GoalCommand):
-                    self._goal(cmd)
-                elif isinstance(cmd, ActionCommand):
-                    batch.append(cmd)
-            records.extend(self._start(t_cmd, batch))
-        if t > self.t:
-            self._period = t - self.t
+                entries.append(heapq.heappop(self._queue))
+            records.extend(_finish(self._instant(t_cmd, entries)))
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
         poses = self._accented_poses(t, lower, upper)
-        if not records:
-            self._plan_ahead(t)
         self._prepared = _Prepared(t, lower, upper, poses, tuple(records))
 
     def advance(self, t: float) -> Frame:
@@ -303,6 +357,91 @@ class Director:
         self.t = t
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(ready.lower[:, kp.FACING]), ready.actions, plans)
+
+    def work_ahead(self, more: Callable[[], bool]) -> None:
+        """Start the next instant's action and goal commands ahead of their time, part by
+        part while ``more()`` says there is time (the live loop gives it the slack of a
+        frame; each part is a fraction of a millisecond): on a fork of the director, which
+        the frame of the instant then takes over, so a frame in which a whole troupe
+        steps costs no more than a quiet one. The fork starts from the same state with the
+        same commands and runs the same code as the instant's own frame would, so the
+        frames are the same bit for bit whether this is called or not: a command scheduled
+        for that instant or before it drops the work done ahead (the instant then starts
+        at its time, from the state it finds). Nothing is done for an instant that the
+        next ``prepare`` starts anyway. Before that it plans goal commands ahead
+        (:meth:`_plan_ahead`)."""
+        started = self.t if self._prepared is None else self._prepared.t
+        self._plan_ahead(started, more)  # first: the instant's goals then take these plans
+        ahead = self._ahead
+        if ahead is None and self._queue:
+            t_next = self._queue[0][0]
+            if t_next > started + _DUE_EPS and more():  # (a late one: the next prepare's)
+                entries = []
+                while self._queue and self._queue[0][0] == t_next:
+                    entries.append(heapq.heappop(self._queue))
+                fork = self._fork()
+                ahead = _Ahead(t_next, entries, fork, fork._instant(t_next, entries))
+                self._ahead = ahead
+        if ahead is not None:
+            while more() and not ahead.step():
+                pass
+
+    def _fork(self) -> Director:
+        """A copy of the director whose starting of an instant leaves this one as it was:
+        its own copy of everything a start changes (timelines, forms, places, busy ends,
+        finales, the navigator's routes), an empty queue and plan list to collect what the
+        instant schedules and plans; the rest (body, solver, accents, caches) shared."""
+        fork = copy.copy(self)
+        fork._lower, fork._upper = self._lower.copy(), self._upper.copy()
+        fork.stance_form, fork.gesture_form = list(self.stance_form), list(self.gesture_form)
+        fork.places = self.places.copy()
+        fork._busy = dict(self._busy)
+        fork._finale_until = list(self._finale_until)
+        fork.navigator = None if self.navigator is None else self.navigator.fork()
+        fork._queue, fork._goals_ahead, fork._plans = [], [], []
+        fork.skipped, fork.skipped_count = deque(maxlen=SKIPPED_KEPT), 0
+        fork._ahead = None
+        return fork
+
+    def _adopt(self, ahead: _Ahead) -> list[ActionRecord]:
+        """Take over the state of ``ahead``'s fork (done), with what it scheduled (the
+        finales, in the order it scheduled them) and planned; its records."""
+        fork = ahead.fork
+        assert ahead.records is not None
+        self.taken_ahead += 1
+        self._lower, self._upper = fork._lower, fork._upper
+        self.stance_form, self.gesture_form = fork.stance_form, fork.gesture_form
+        self.places, self._busy, self._finale_until = fork.places, fork._busy, fork._finale_until
+        if self.navigator is not None:
+            assert fork.navigator is not None
+            self.navigator.take(fork.navigator)
+        self._plans.extend(fork._plans)
+        self.skipped.extend(fork.skipped)
+        self.skipped_count += fork.skipped_count
+        self.schedule(c for _, _, c in sorted(fork._queue, key=lambda e: e[1]))
+        return ahead.records
+
+    def _drop_ahead(self) -> None:
+        """Give the instant started ahead back to the queue, as it was scheduled."""
+        ahead = self._ahead
+        assert ahead is not None
+        self._ahead = None
+        self.dropped_ahead += 1
+        for entry in ahead.entries:
+            heapq.heappush(self._queue, entry)
+
+    def _instant(self, t: float, entries: list[_Entry]) -> _Work[list[ActionRecord]]:
+        """Start the queued ``entries`` of the instant ``t`` (in the order scheduled): the
+        goal commands as they come, then the action commands in one batch."""
+        batch: list[ActionCommand] = []
+        for _, _, cmd in entries:
+            if isinstance(cmd, GoalCommand):
+                self._goal(cmd)
+                yield
+            elif isinstance(cmd, ActionCommand):
+                batch.append(cmd)
+        records: list[ActionRecord] = yield from self._start(t, batch)
+        return records
 
     def _accented_poses(self, t: float, lower: Array, upper: Array) -> PoseBatch:
         """The troupe's poses at ``t`` with the running accents layered on: the head
@@ -333,37 +472,25 @@ class Director:
         face[heads] = accent.face
         return upper, bend, face
 
-    def _plan_ahead(self, t: float) -> None:
-        """In a frame that started nothing, plan ``PLANS_AHEAD`` (or more, when more are
-        ready than quiet frames are left before them) of the queued goal
-        commands (absolute goals) whose lion cannot start a step before them (the goal is
-        due by the end of its current step), so its start is known: where that step ends.
-        ``Navigator.set_goal`` then takes the plan made ahead if its start and goal are the
-        same, bit for bit, and plans afresh otherwise. A plan is a pure function of its
-        start and goal, so this moves work out of the goal's frame and never changes a
-        result (whatever the frame rate)."""
+    def _plan_ahead(self, t: float, more: Callable[[], bool]) -> None:
+        """Plan ahead, while ``more()``, the queued goal commands (absolute goals, due after
+        ``t``, the time of the last frame started) whose lion cannot start a step before
+        them (the goal is due by the end of its current step), so its start is known: where
+        that step ends; the soonest first. ``Navigator.set_goal`` then takes the plan made
+        ahead if its start and goal are the same, bit for bit, and plans afresh otherwise.
+        A plan is a pure function of its start and goal, so this moves work out of the
+        goal's frame and never changes a result."""
         nav = self.navigator
         ahead = self._goals_ahead
         while ahead and ahead[0][0] <= t + _DUE_EPS:
             heapq.heappop(ahead)
         if nav is None or not ahead:
             return
-        ready = [
-            (t_goal, lion, goal)
-            for t_goal, _, lion, goal in sorted(ahead)
-            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS
-            and not nav.planned_ahead(lion, self.places, goal)
-        ]
-        budget = PLANS_AHEAD
-        if ready and budget > 0 and self._period > 0.0:
-            # more goals ready than quiet frames left before the first of them (at the
-            # last frame rate): plan more per frame rather than leave one to the goal's frame
-            frames = max(1, math.ceil((ready[0][0] - t) / self._period - _DUE_EPS))
-            budget = max(budget, math.ceil(len(ready) / frames))
-        for _, lion, goal in ready:
-            if budget <= 0:
-                break
-            budget -= nav.plan_ahead(lion, self.places, goal)
+        for t_goal, _, lion, goal in sorted(ahead):
+            if not more():
+                return
+            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS:
+                nav.plan_ahead(lion, self.places, goal)  # nothing when it is made already
 
     def busy_until(self, lion: int, kind: str) -> float:
         """When ``lion``'s current action of ``kind`` ends (seconds; -inf if none yet)."""
@@ -390,7 +517,7 @@ class Director:
 
     # -- starting actions --------------------------------------------------------------
 
-    def _start(self, t: float, batch: list[ActionCommand]) -> list[ActionRecord]:
+    def _start(self, t: float, batch: list[ActionCommand]) -> _Work[list[ActionRecord]]:
         """Start the commands of one instant, batched by kind and transition."""
         groups: dict[tuple[str, int, int], list[ActionCommand]] = defaultdict(list)
         taken: set[tuple[int, str]] = set()
@@ -416,15 +543,16 @@ class Director:
         records: list[ActionRecord] = []
         for (kind, from_form, to_form), cmds in sorted(groups.items()):
             if kind == "stance":
-                records.extend(self._start_stance(t, from_form, to_form, cmds))
+                records.extend((yield from self._start_stance(t, from_form, to_form, cmds)))
             else:
                 records.extend(self._start_gesture(t, from_form, to_form, cmds))
+            yield
         records.sort(key=lambda r: (r.dancer, r.kind))
         return records
 
     def _start_stance(
         self, t: float, from_form: int, to_form: int, cmds: list[ActionCommand]
-    ) -> list[ActionRecord]:
+    ) -> _Work[list[ActionRecord]]:
         lions = np.array([c.lion for c in cmds])
         heads, tails = 2 * lions, 2 * lions + 1
         e = _exaggerations(cmds)
@@ -440,14 +568,17 @@ class Director:
                 t, lions.tolist(), head_pose[:, [0, 2]], facing, advance, self.places
             )
             self._plans.extend(plans)
-        head_ctx, tail_ctx = self._step_contexts(
+            yield
+        head_ctx, tail_ctx = yield from self._step_contexts(
             head_pose, tail_pose, stance_leg, forms, e, facing, stride, lions
         )
+        yield
         path = STANCE_GRAPH.compose(from_form, to_form)
         # heads and tails keyed in one batch (the posers work row by row)
         rows = np.concatenate([heads, tails])
         ctx = join_contexts(head_ctx, tail_ctx)
         keys = _stance_keys(np.concatenate([head_pose, tail_pose]), ctx, path)
+        yield
         both = np.concatenate([e, e])
         records = self._set_keys(self._lower, rows, keys, t, cmds + cmds, path, "stance", both)
         self.places[rows] = ctx.pelvis_target
@@ -467,9 +598,9 @@ class Director:
         facing: Array,
         stride: Array,
         lions: NDArray[np.int_],
-    ) -> tuple[StepContext, StepContext]:
+    ) -> _Work[tuple[StepContext, StepContext]]:
         """Lead the heads, then follow with the tails; on a stage, a lion whose step would
-        not fit (an obstacle, another lion) steps on the spot instead."""
+        not fit (an obstacle, another lion) steps aside or on the spot instead."""
         heads, tails = 2 * lions, 2 * lions + 1
 
         def lead() -> StepContext:
@@ -494,7 +625,9 @@ class Director:
             origins = self.places.copy()  # lions not stepping now stand where they will be
             froms = np.stack([head_pose[:, [0, 2]], tail_pose[:, [0, 2]]], axis=1)  # (M, 2, 2)
             ends = np.stack([head_ctx.pelvis_target, tail_xz], axis=1)
+            yield
             check = nav.step_check(lions, froms, ends, self.places)
+            yield
             pose = (head_pose, tail_pose, stance_leg, forms, e)
             fans: dict[int, _Fan | None] = {}
             taken: list[tuple[int, _Fan, int]] = []  # rows stepping otherwise: fan, ctx row
@@ -512,6 +645,7 @@ class Director:
                 if i not in fans:  # the fans of every row blocked now, in one batch
                     todo = [int(r) for r in done + blocked if int(r) not in fans]
                     fans.update(self._fans(todo, lions, pose, facing, stride))
+                    yield
                 fan = fans[i]
                 end, pick = self._avoid(i, int(lions[i]), pose, facing, stride, origins, fan)
                 if fan is not None:
@@ -522,6 +656,7 @@ class Director:
                 if not np.array_equal(end, ends[i]):  # not as planned: check the rest again
                     check.moved(i, end)
                 done = i + 1
+                yield
             # the blocked lions step aside or on the spot instead: their rows of the fans'
             # contexts (led row by row, so the same as leading the batch again)
             for fan_ctx in {id(f.ctx): f.ctx for _, f, _ in taken}.values():

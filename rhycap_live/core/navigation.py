@@ -7,9 +7,10 @@ Units: metres on the floor ``(x, z)``, radians; ``path (P, 2)`` waypoints from s
 from __future__ import annotations
 
 import bisect
+import copy
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -398,6 +399,21 @@ class Navigator:
         for goal in goals:
             if goal is not None:
                 planner.prefetch(goal)
+
+    def fork(self) -> Navigator:
+        """A navigator with a copy of this one's state (routes, step and obstruction counts),
+        sharing the planner and the caches (plans made ahead, path lists: pure functions
+        of their keys), for the director to start an instant's steps on ahead of time
+        (``Director.work_ahead``): what the fork does leaves this one as it was."""
+        out = copy.copy(self)
+        out.routes = [replace(r, trail=list(r.trail)) for r in self.routes]
+        out._steps, out._blocked = list(self._steps), list(self._blocked)
+        out._best = list(self._best)
+        return out
+
+    def take(self, fork: Navigator) -> None:
+        """Take over the state of ``fork`` (made by :meth:`fork` of this one)."""
+        vars(self).update(vars(fork))
 
     def prefetch(self, goal: tuple[float, float]) -> None:
         """Fill the field of a goal known ahead (a goal key) now, before the show."""

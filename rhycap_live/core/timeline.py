@@ -55,6 +55,14 @@ class TimelineBatch:
         self.tangents = np.zeros((n, max_keys, dim))
         self.end = np.zeros(n)
 
+    def copy(self) -> TimelineBatch:
+        """An independent copy (the same keys; keying one leaves the other as it was)."""
+        out = object.__new__(TimelineBatch)
+        out.max_keys = self.max_keys
+        out.times, out.values = self.times.copy(), self.values.copy()
+        out.tangents, out.end = self.tangents.copy(), self.end.copy()
+        return out
+
     def set_row(self, row: int, times: Array, values: Array) -> None:
         """Give ``row`` the keys ``times (K,)`` (non-decreasing) and ``values (K, dim)``."""
         self.set_rows(np.array([row]), times[None], values[None])

@@ -9,6 +9,9 @@ the director prepares it with the commands known before it (``Source.ahead``,
 the source hands over the hits that came and what they bring, the director schedules that
 and advances (the new hits' accents), and every sink observes the frame. Preparing ahead or
 not gives the same frames, bit for bit (file time runs the same steps without the wait).
+On the wall clock the rest of the wait, up to ``AHEAD_BUDGET_S``, goes to
+``Director.work_ahead`` (the goals' plans and the next instant's steps, on a fork the
+instant's frame takes over): that too leaves every frame as it would be without it.
 When drawing is slow, draws are dropped, never frames, so the show keeps the drummer's time.
 """
 
@@ -30,6 +33,11 @@ from .source import Source
 
 #: A frame is due when its time is at most this much after now, seconds (float slack).
 DUE_SLACK = 1e-9
+#: On the wall clock, how much of the wait before a frame the loop may spend starting the
+#: next instant's commands ahead of their time (``Director.work_ahead``), seconds, and how
+#: long before the frame's time it stops doing so.
+AHEAD_BUDGET_S = 0.002
+AHEAD_MARGIN_S = 0.003
 #: How many planner refusals a summary lists (a blocked goal refuses every step for hours).
 REFUSALS_KEPT = 50
 
@@ -92,6 +100,10 @@ class Run:
             time.
         stop: asked once a pass; True ends the run (SIGINT/SIGTERM in a live show).
         summary: what the run did (sinks that write files list them in it).
+        ahead: on file time, the ``more`` of each frame's ``Director.work_ahead`` (made
+            anew for each frame; tests give so many parts a frame); None: no work ahead.
+            The wall clock always works ahead, within ``AHEAD_BUDGET_S`` of each wait.
+            Working ahead or not gives the same frames, bit for bit.
     """
 
     director: Director
@@ -102,6 +114,7 @@ class Run:
     clock: Clock | None = None
     stop: Callable[[], bool] = lambda: False
     summary: RunSummary = field(default_factory=RunSummary)
+    ahead: Callable[[], Callable[[], bool]] | None = None
 
 
 def _name(sink: Sink) -> str:
@@ -128,6 +141,20 @@ def run_frames(run: Run) -> RunSummary:
             raise ValueError("a run on file time needs a length (seconds)")
 
         prepared_k, prepared_s = -1, 0.0  # the frame prepared last, and how long it took
+        ahead_s = 0.0  # the work ahead done in the wait before the next frame, seconds
+
+        def work_ahead(more: Callable[[], bool]) -> None:
+            nonlocal ahead_s
+            a0 = perf_counter()
+            director.work_ahead(more)
+            ahead_s += perf_counter() - a0
+            if profile is not None:
+                profile.add("ahead", perf_counter() - a0)
+
+        def wall_more(k: int) -> Callable[[], bool]:
+            """Time left for work ahead before frame ``k``, on the wall clock."""
+            until = perf_counter() + AHEAD_BUDGET_S
+            return lambda: perf_counter() < until and clock.now() < k / fps - AHEAD_MARGIN_S
 
         def prepare(k: int) -> float:
             """``Director.prepare`` of frame ``k`` (once); returns its seconds."""
@@ -142,8 +169,10 @@ def run_frames(run: Run) -> RunSummary:
             return prepared_s
 
         def step(k: int) -> None:
+            nonlocal ahead_s
             t = k / fps
-            prepared = prepare(k)
+            prepared = prepare(k) + ahead_s
+            ahead_s = 0.0
             t0 = perf_counter()
             hits, commands = source.due(t)
             t1 = perf_counter()
@@ -164,6 +193,8 @@ def run_frames(run: Run) -> RunSummary:
                     profile.add(name, perf_counter() - s0)
                 profile.add("frame", prepared + perf_counter() - t0)
             summary.add(frame, hits)
+            if run.ahead is not None and not clock.wall:
+                work_ahead(run.ahead())
 
         clock.start()
         k = 0
@@ -183,6 +214,7 @@ def run_frames(run: Run) -> RunSummary:
             if frames is None or k < frames:
                 if clock.wall:
                     prepare(k)  # what the frame's hits cannot change, in the wait before it
+                    work_ahead(wall_more(k))  # and the next instant's steps, in what is left
                 clock.wait(k / fps)
         summary.wall_seconds = clock.now() if clock.wall else None
     return summary

@@ -35,7 +35,7 @@ DIRECTOR_KEYS = {
     "ms_median", "ms_p95", "ms_p99", "ms_max", "ms_mean", "fps", "plans", "plans_failed",
     "plans_traced", "plan_ms_total", "plan_share", "arrived", "travelled_m_mean", "wall_s",
     "frame_pass", "goal_keys", "ms_max_by_kind", "fields_setup", "fields_in_frames",
-    "plans_ahead_used",
+    "plans_ahead_used", "ahead", "ahead_ms", "taken_ahead",
 }  # fmt: skip
 
 
@@ -88,6 +88,8 @@ def test_bench_director_small_troupe() -> None:
     assert res["goal_keys"] == 2 and res["plans"] >= 2 and res["plans_traced"] >= 2
     assert res["fields_setup"] == 4 and res["fields_in_frames"] == 0
     assert res["ms_max_by_kind"]["plans"] is not None
+    # the frames took over instants started ahead, in the wait after the frame before
+    assert res["ahead"] and res["taken_ahead"] > 0 and res["ahead_ms"]["n"] == res["frames"]
     lines = frame_lines([res])
     assert "frame work, 2 lions" in lines[0] and "(target is for 32 lions)" in lines[0]
 

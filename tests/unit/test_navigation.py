@@ -268,29 +268,33 @@ def test_a_troupe_with_moving_goals_is_deterministic_and_keeps_apart() -> None:
                     assert np.linalg.norm(q[:, di] - q[:, dj], axis=1).min() > 2.0 * R - 0.05
 
 
-def test_plans_made_ahead_change_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The director plans queued goal keys ahead in quiet frames; the same run without
-    planning ahead gives the same frames and plan lines bit for bit."""
+def test_plans_made_ahead_change_nothing() -> None:
+    """In the wait after a frame (``Director.work_ahead``) the director plans queued goal
+    keys ahead; the same run without working ahead gives the same frames and plan lines bit
+    for bit."""
     from rhycap_live.bench.planner import troupe_stage
-    from rhycap_live.core import director as director_module
 
     stage = troupe_stage(4, width=10.0, depth=14.0, discs=3, capacity=4, goal_keys=(4.0, 8.0))
     keys = [GoalCommand(k.beat * 60.0 / 112.0, lion, k.at)
             for lion, spec in enumerate(stage.lions) for k in spec.goal_keys]  # fmt: skip
 
-    def run() -> tuple[list[Frame], int]:
+    def run(ahead: bool) -> tuple[list[Frame], int]:
         navigator = Navigator(Planner(stage, R), [s.goal for s in stage.lions], R)
         starts = [LionStart(*s.start) for s in stage.lions]
         director = Director(starts, BODY, navigator=navigator)
         play = load_play(PLAYS / "procession.toml")
         director.schedule(script_commands([play], range(4), PlaySettings())[0])
         director.schedule(keys)
-        return [director.advance(k / 60) for k in range(60 * 6)], navigator.ahead_used
+        frames = []
+        for k in range(60 * 6):
+            frames.append(director.advance(k / 60))
+            if ahead:
+                director.work_ahead(lambda: True)
+        return frames, navigator.ahead_used
 
-    ahead, used = run()
+    ahead, used = run(True)
     assert used == 8  # every goal key's plan was made ahead
-    monkeypatch.setattr(director_module, "PLANS_AHEAD", 0)
-    inline, none = run()
+    inline, none = run(False)
     assert none == 0
     assert np.array_equal(pelvises(ahead), pelvises(inline))
     assert [f.plans for f in ahead] == [f.plans for f in inline]

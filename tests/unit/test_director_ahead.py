@@ -1,0 +1,170 @@
+"""Starting an instant's commands ahead of their time (``Director.work_ahead``, in the wait
+after a frame): the frame of the instant takes the work over, and the frames are the same,
+bit for bit, as when nothing is done ahead; a command for the instant, or before it, makes
+the director start it again at its time."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from rhycap_live.app import build_director, goal_commands
+from rhycap_live.bench.planner import troupe_stage
+from rhycap_live.core.commands import ActionCommand, GoalCommand, PlaySettings, script_commands
+from rhycap_live.core.director import Director, Frame, default_starts
+from rhycap_live.core.mapping import Mapping
+from rhycap_live.core.script import ActionCode
+from rhycap_live.core.stage import LionSpec, Stage
+from rhycap_live.formats.bundled import PLAY, bundled_file
+from rhycap_live.formats.play import load_play
+from rhycap_live.run.clock import WallClock
+from rhycap_live.run.loop import Run, run_frames
+from rhycap_live.run.sinks import TraceSink
+from rhycap_live.run.source import Source, conductor_for
+from tests.manual_time import ManualTime
+
+FPS = 60.0
+STEP = ActionCode(1, 1, 5, 4)
+
+
+def parts(n: int | None) -> Callable[[], bool]:
+    """A ``more`` that allows ``n`` parts of work ahead (None: as many as there are)."""
+    left = [n]
+
+    def more() -> bool:
+        if left[0] is None:
+            return True
+        left[0] -= 1
+        return left[0] >= 0
+
+    return more
+
+
+def troupe(lions: int = 4) -> Director:
+    """``lions`` lions walking the procession on a small troupe stage, moved by goal keys
+    (so instants of steps, gestures, goals and, on arrival, finales)."""
+    stage = troupe_stage(lions, width=10.0, depth=14.0, discs=3, capacity=lions,
+                         goal_keys=(4.0, 8.0))  # fmt: skip
+    director = build_director(stage)
+    play = load_play(bundled_file(PLAY, "procession"))
+    director.schedule(script_commands([play] * 2, range(lions), PlaySettings())[0])
+    director.schedule(goal_commands(stage, lambda beat: beat * 60.0 / play.tempo_bpm))
+    return director
+
+
+def run(director: Director, frames: int, ahead: int | str | None) -> list[Frame]:
+    """``frames`` frames; after each, work ahead ``ahead`` parts ("none": not at all)."""
+    out = []
+    for k in range(frames):
+        out.append(director.advance(k / FPS))
+        if ahead != "none":
+            director.work_ahead(parts(ahead))  # type: ignore[arg-type]
+    return out
+
+
+def assert_same(a: list[Frame], b: list[Frame]) -> None:
+    assert len(a) == len(b)
+    for fa, fb in zip(a, b, strict=True):
+        for name in ("positions", "local", "held_at", "face", "clamped"):
+            np.testing.assert_array_equal(getattr(fa.poses, name), getattr(fb.poses, name))
+        np.testing.assert_array_equal(fa.facing, fb.facing)
+        assert fa.actions == fb.actions
+        assert [(p.t, p.lion, p.goal, p.path, p.reason) for p in fa.plans] == [
+            (p.t, p.lion, p.goal, p.path, p.reason) for p in fb.plans
+        ]
+
+
+@pytest.mark.parametrize("ahead", [1, 3, None])
+def test_working_ahead_in_parts_gives_the_same_frames_bit_for_bit(ahead: int | None) -> None:
+    plain = run(troupe(), 600, "none")
+    worked = troupe()
+    frames = run(worked, 600, ahead)
+    assert_same(frames, plain)
+    assert worked.taken_ahead >= 8 and worked.dropped_ahead == 0
+    assert sum(len(f.plans) for f in frames) >= 8  # the goal keys' plans among them
+
+
+def test_finales_scheduled_by_an_instant_worked_ahead_play_as_they_would() -> None:
+    """Lions arriving near their goals: the step that arrives schedules the finale (in
+    the fork that started it ahead); the frame that takes it over schedules it here."""
+
+    def near() -> Director:
+        lions = (LionSpec((0.0, 0.0, 0.0), goal=(0.0, 2.0)),
+                 LionSpec((3.0, 0.0, 0.0), goal=(3.5, 2.5)))  # fmt: skip
+        director = build_director(Stage((-6.0, -6.0, 6.0, 6.0), 0.05, (), lions))
+        play = load_play(bundled_file(PLAY, "procession"))
+        director.schedule(script_commands([play], range(2), PlaySettings())[0])
+        return director
+
+    plain = run(near(), 400, "none")
+    worked = near()
+    frames = run(worked, 400, 2)
+    assert_same(frames, plain)
+    finales = [a for f in frames for a in f.actions if a.source == "finale"]
+    assert {a.dancer for a in finales} == {0, 2} and worked.taken_ahead > 0
+
+
+@pytest.mark.parametrize("before", [0.0, 0.01])
+def test_a_command_for_the_instant_worked_ahead_makes_it_start_at_its_time(
+    before: float,
+) -> None:
+    """A pad for the very instant worked ahead (or one ``before`` it) drops the work done
+    ahead; the frames are those of a director that never worked ahead."""
+    plain, worked = troupe(), troupe()
+    first = run(plain, 40, "none")
+    assert_same(run(worked, 40, None), first)
+    upcoming = worked.upcoming(1e9)[0]
+    assert worked.pending == plain.pending
+    pad = ActionCommand(upcoming.t - before, 0, "stance", STEP, 112.0, 0.5, 0.5, "midi")
+    for director in (plain, worked):
+        director.schedule([pad])
+    assert worked.dropped_ahead == 1
+    later = [k / FPS for k in range(40, 200)]
+    assert_same([worked.advance(t) for t in later], [plain.advance(t) for t in later])
+
+
+def test_an_instant_that_fails_ahead_fails_in_its_own_frame() -> None:
+    """A goal command without a stage raises: not in the wait after the frame before, but
+    when its frame starts it (as it does without working ahead)."""
+    director = Director(default_starts(1))
+    director.schedule([GoalCommand(0.5, 0, (1.0, 1.0))])
+    director.advance(0.0)
+    director.work_ahead(parts(None))  # nothing raised here
+    for k in range(1, 30):
+        director.advance(k / FPS)
+    with pytest.raises(ValueError, match="needs a stage"):
+        director.advance(30 / FPS)
+
+
+def test_the_loop_works_ahead_on_the_wall_clock_and_the_trace_bytes_stay(
+    tmp_path: Path,
+) -> None:
+    """A play on the troupe stage run by ``run_frames``: on file time, on file time working
+    ahead two parts a frame, and on a (stepped) wall clock, which works ahead in every
+    wait: the same trace, byte for byte."""
+
+    def trace(name: str, clock: WallClock | None, ahead: int | None) -> bytes:
+        director = troupe()
+        conductor = conductor_for(director, Mapping("keyboard"), 112.0, "play")
+        path = tmp_path / f"{name}.jsonl"
+        run_frames(
+            Run(
+                director,
+                Source(conductor),
+                FPS,
+                10.0,
+                [lambda: TraceSink(path, FPS, director, {})],
+                clock=clock,
+                ahead=None if ahead is None else (lambda: parts(ahead)),
+            )
+        )
+        assert (director.taken_ahead > 0) == (clock is not None or ahead is not None)
+        return path.read_bytes()
+
+    time = ManualTime()
+    plain = trace("file", None, None)
+    assert trace("ahead", None, 2) == plain
+    assert trace("wall", WallClock(time, time.sleep), None) == plain
