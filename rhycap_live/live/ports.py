@@ -14,6 +14,7 @@ the port comes back.
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import sys
 from collections.abc import Callable, Iterator
@@ -221,13 +222,17 @@ class PortInput:
         start = min(start, t_now - total)
         out: list[MidiEvent] = []
         t = start
+        # never before the last poll's newest: the deltas may add up to more than the time
+        # since then (jitter), and a port's messages must keep their order in the merge
+        floor = -math.inf if self._last_t is None else self._last_t
         for i, (data, delta) in enumerate(raw):
             if i:
                 t += delta
-            event = _event(data, t, self.port_name)
+            stamp = max(t, floor)
+            event = _event(data, stamp, self.port_name)
             if event is not None:
                 out.append(event)
-        self._last_t = t
+        self._last_t = max(t, floor)
         return out
 
     def close(self) -> None:
