@@ -39,7 +39,7 @@ import math
 import sys
 import time
 from collections import deque
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import metadata
 from types import ModuleType
@@ -56,7 +56,8 @@ from ..core.navigation import PlanLike
 from ..core.planner import NF1_UNREACHED, Planner
 from ..core.stage import Circle, GoalKey, LionSpec, Stage
 from ..formats.play import load_play
-from ..run.loop import AHEAD_BUDGET_S
+from ..run.loop import AHEAD_BUDGET_S, budget
+from ..run.plan_worker import PlanWorker
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .report import banner, bench_parser, machine, parse, spread_ms, verdict, write_json
 
@@ -594,9 +595,8 @@ def troupe_stage(
     raise RuntimeError(f"no seed in {seed}..{seed + MAX_ATTEMPTS - 1} gave paths for all lions")
 
 
-def _within(until: float) -> Callable[[], bool]:
-    """Whether ``time.perf_counter()`` has not reached ``until`` yet (a work-ahead budget)."""
-    return lambda: time.perf_counter() < until
+#: How long ``bench_director`` waits for its planning process to be ready, seconds.
+WORKER_READY_S = 60.0
 
 
 def bench_director(
@@ -607,12 +607,15 @@ def bench_director(
     ahead: bool = True,
 ) -> dict[str, Any]:
     """Time the frames of the troupe of ``stage`` walking the procession (repeated to cover
-    ``seconds``) at ``fps``: ``Director.advance`` and, with ``ahead``, the work ahead the
-    live loop does in the wait after it (``Director.work_ahead`` for at most
-    ``run.loop.AHEAD_BUDGET_S``), both counted in the frame. The director is built as
-    ``rhycap-live play`` builds it (:func:`rhycap_live.app.build_director`); its planner
-    is then wrapped to count and time the replans made during the timed frames. ``warmup``
-    frames run first on a throwaway director (untimed)."""
+    ``seconds``) at ``fps``: ``Director.advance`` and, with ``ahead``, what the live loop
+    does in the wait after it: ``Director.work_ahead`` for at most
+    ``run.loop.AHEAD_BUDGET_S``, the plans ahead made by a planning process
+    (``run.plan_worker``), the frames paced on the wall clock as the show paces them
+    (without ``ahead`` they run back to back). Both parts are counted in the frame. The
+    director is built as ``rhycap-live play`` builds it
+    (:func:`rhycap_live.app.build_director`); its planner is then wrapped to count and time
+    the replans made in this process during the timed frames. ``warmup`` frames run first
+    on a throwaway director (untimed)."""
     if fps <= 0 or seconds <= 0:
         raise ValueError("fps and seconds must be > 0")
     play = load_play(plays_dir() / PROCESSION)
@@ -645,17 +648,26 @@ def bench_director(
     ahead_times = np.zeros(frames)
     kind = np.zeros(frames, dtype=np.int64)  # 0 nothing started, 1 actions, 2 (re)plans
     traced = 0
+    worker = None
+    if ahead:  # as in a show that has run a while: the worker's fields are filled
+        worker = PlanWorker(inner, director.goals_coming())
+        worker.wait_ready(WORKER_READY_S)
+    start = clock()
     for k in range(frames):
         t = k / fps
+        if ahead:
+            time.sleep(max(0.0, start + t - clock()))
         t0 = clock()
         frame = director.advance(t)
         if ahead:
             t1 = clock()
-            director.work_ahead(_within(t1 + AHEAD_BUDGET_S))
+            director.work_ahead(budget(AHEAD_BUDGET_S), worker)
             ahead_times[k] = clock() - t1
         times[k] = clock() - t0
         traced += len(frame.plans)
         kind[k] = 2 if frame.plans else (1 if frame.actions else 0)
+    if worker is not None:
+        worker.close()
     heads = director.places[0::2]
     travelled = np.hypot(*(heads - np.array([s.start[:2] for s in stage.lions])).T)
     ms = times * 1e3
@@ -805,7 +817,8 @@ def director_lines(rows: list[dict[str, Any]]) -> list[str]:
         "  lions in rows at the south end, each to its place at the north end (moved at the"
         f" goal keys, beats {', '.join(f'{b:g}' for b in GOAL_KEYS)}); timing Director.advance"
         " and the work ahead in the wait after it (replans included)",
-        "  fps = frames / time in advance; plans = Planner.plan calls in the timed frames"
+        "  fps = frames / time in advance; plans = Planner.plan calls in the timed frames, in"
+        " this process (not the planning process's plans ahead)"
         " (their total ms and share of the time);",
         "  setup = build_director and scheduling (grid build, the goals' NF1 fields, each lion's"
         " first plan), once, not in the frames;",

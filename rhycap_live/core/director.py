@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import copy
 import heapq
+import math
 from collections import defaultdict, deque
 from collections.abc import Callable, Generator, Iterable, Sequence
 from dataclasses import dataclass
@@ -37,7 +38,7 @@ from .accent import AccentState, accented_upper
 from .action_graph import GESTURE_GRAPH, STANCE_GRAPH, Node
 from .body import Body, adult
 from .commands import AccentCommand, ActionCommand, Command, GoalCommand
-from .navigation import DEFAULT_FINALE, Navigator, PlanRecord
+from .navigation import DEFAULT_FINALE, Navigator, PlanKey, PlanRecord, PlanService
 from .pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseBatch, PoseSolver
 from .posers import (
     GESTURE_POSERS,
@@ -358,7 +359,7 @@ class Director:
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(ready.lower[:, kp.FACING]), ready.actions, plans)
 
-    def work_ahead(self, more: Callable[[], bool]) -> None:
+    def work_ahead(self, more: Callable[[], bool], plans: PlanService | None = None) -> None:
         """Start the next instant's action and goal commands ahead of their time, part by
         part while ``more()`` says there is time (the live loop gives it the slack of a
         frame; each part is a fraction of a millisecond): on a fork of the director, which
@@ -368,13 +369,35 @@ class Director:
         frames are the same bit for bit whether this is called or not: a command scheduled
         for that instant or before it drops the work done ahead (the instant then starts
         at its time, from the state it finds). Nothing is done for an instant that the
-        next ``prepare`` starts anyway. Before that it plans goal commands ahead
-        (:meth:`_plan_ahead`)."""
+        next ``prepare`` starts anyway.
+
+        Before that it plans ahead the goal commands whose start is known
+        (:meth:`_goals_ready`): itself, or, with ``plans``, by asking that service (a
+        planner in another process: the live loop's) and keeping its answers; an instant
+        with goals whose plans are still being made waits for them before it starts."""
         started = self.t if self._prepared is None else self._prepared.t
-        self._plan_ahead(started, more)  # first: the instant's goals then take these plans
+        nav = self.navigator
+        asked: list[PlanKey] = []
+        if nav is not None:
+            if plans is None:
+                for key in self._goals_ready(started):
+                    if not more():
+                        return
+                    nav.plan_ahead(key)
+            else:
+                for key, plan in plans.answers():
+                    nav.keep_ahead(key, plan)
+                asked = self._goals_ready(started)
+                plans.ask(asked)
         ahead = self._ahead
         if ahead is None and self._queue:
             t_next = self._queue[0][0]
+            waiting = {(lion, goal) for lion, _, goal in asked}
+            if any(
+                isinstance(c, GoalCommand) and (c.lion, c.goal) in waiting
+                for _, _, c in self._queue_at(t_next)
+            ):
+                return  # its plans come from the service
             if t_next > started + _DUE_EPS and more():  # (a late one: the next prepare's)
                 entries = []
                 while self._queue and self._queue[0][0] == t_next:
@@ -385,6 +408,17 @@ class Director:
         if ahead is not None:
             while more() and not ahead.step():
                 pass
+
+    def _queue_at(self, t: float) -> list[_Entry]:
+        """The queued entries of the instant ``t`` (the queue's first), unchanged."""
+        out, todo = [], [0]
+        queue = self._queue
+        while todo:  # the heap's entries at ``t`` form a subtree at its root
+            i = todo.pop()
+            if i < len(queue) and queue[i][0] == t:
+                out.append(queue[i])
+                todo += [2 * i + 1, 2 * i + 2]
+        return out
 
     def _fork(self) -> Director:
         """A copy of the director whose starting of an instant leaves this one as it was:
@@ -472,25 +506,43 @@ class Director:
         face[heads] = accent.face
         return upper, bend, face
 
-    def _plan_ahead(self, t: float, more: Callable[[], bool]) -> None:
-        """Plan ahead, while ``more()``, the queued goal commands (absolute goals, due after
-        ``t``, the time of the last frame started) whose lion cannot start a step before
-        them (the goal is due by the end of its current step), so its start is known: where
-        that step ends; the soonest first. ``Navigator.set_goal`` then takes the plan made
-        ahead if its start and goal are the same, bit for bit, and plans afresh otherwise.
-        A plan is a pure function of its start and goal, so this moves work out of the
-        goal's frame and never changes a result."""
+    def _goals_ready(self, t: float) -> list[PlanKey]:
+        """The plans ahead wanted now (soonest first, not made yet): of the queued goal
+        commands (absolute goals, due after ``t``, the time of the last frame started),
+        those whose lion cannot start a step before them (the goal is due by the end of its
+        current step, or at the next instant), so the plan's start is known: where that
+        step ends. ``Navigator.set_goal`` then takes the plan made ahead if its start and
+        goal are the same, bit for bit, and plans afresh otherwise. A plan is a pure
+        function of its start and goal, so planning ahead moves work out of the goal's
+        frame and never changes a result."""
         nav = self.navigator
         ahead = self._goals_ahead
         while ahead and ahead[0][0] <= t + _DUE_EPS:
             heapq.heappop(ahead)
         if nav is None or not ahead:
-            return
+            return []
+        t_next = self._ahead.t if self._ahead is not None else math.inf
+        if self._queue:
+            t_next = min(t_next, self._queue[0][0])
+        forked = self._ahead.t if self._ahead is not None else None
+        wanted = []
         for t_goal, _, lion, goal in sorted(ahead):
-            if not more():
-                return
-            if t_goal <= self.busy_until(lion, "stance") + _DUE_EPS:
-                nav.plan_ahead(lion, self.places, goal)  # nothing when it is made already
+            if t_goal == forked:
+                continue  # the instant started ahead has it (and has taken its plan)
+            due = max(self.busy_until(lion, "stance"), t_next)
+            if t_goal <= due + _DUE_EPS:
+                key = nav.ahead_key(lion, self.places, goal)
+                if not nav.has_ahead(key):
+                    wanted.append(key)
+        return wanted
+
+    def goals_coming(self) -> list[tuple[float, float]]:
+        """The distinct goals of the queued goal commands (absolute goals), soonest first:
+        what a planner elsewhere (``work_ahead``'s ``plans``) fills the fields of ahead."""
+        out: dict[tuple[float, float], None] = {}
+        for _, _, _, goal in sorted(self._goals_ahead):
+            out.setdefault(goal)
+        return list(out)
 
     def busy_until(self, lion: int, kind: str) -> float:
         """When ``lion``'s current action of ``kind`` ends (seconds; -inf if none yet)."""
@@ -563,6 +615,7 @@ class Director:
         stride = np.ones(len(cmds))
         nav = self.navigator
         if nav is not None:
+            yield
             advance = behaviours.advances(to_form, e)
             plans, facing, stride = nav.lead(
                 t, lions.tolist(), head_pose[:, [0, 2]], facing, advance, self.places
@@ -577,10 +630,15 @@ class Director:
         # heads and tails keyed in one batch (the posers work row by row)
         rows = np.concatenate([heads, tails])
         ctx = join_contexts(head_ctx, tail_ctx)
-        keys = _stance_keys(np.concatenate([head_pose, tail_pose]), ctx, path)
-        yield
+        # the start pose and one key pose per poser
+        poses = [np.concatenate([head_pose, tail_pose])]
+        for node in path:
+            poses.append(STANCE_POSERS[node.poser](poses[-1], ctx, node))
+            yield
         both = np.concatenate([e, e])
+        keys = np.stack(poses, axis=1)
         records = self._set_keys(self._lower, rows, keys, t, cmds + cmds, path, "stance", both)
+        yield
         self.places[rows] = ctx.pelvis_target
         for i, c in enumerate(cmds):
             self.stance_form[c.lion] = to_form
@@ -880,11 +938,3 @@ def _exaggerations(cmds: list[ActionCommand]) -> Array:
     """Effective exaggerations ``(M,)`` of ``cmds`` (one numpy call for the batch)."""
     digits = np.array([c.code.default_ex for c in cmds], dtype=np.float64)
     return effective_exaggeration(digits, np.array([c.ex for c in cmds], dtype=np.float64))
-
-
-def _stance_keys(pose: Array, ctx: StepContext, path: tuple[Node, ...]) -> Array:
-    """Key poses ``(M, K + 1, LOWER)`` of a stance action: the start pose and one per poser."""
-    keys = [pose]
-    for node in path:
-        keys.append(STANCE_POSERS[node.poser](keys[-1], ctx, node))
-    return np.stack(keys, axis=1)

@@ -31,6 +31,21 @@ class PlanLike(Protocol):
     def reason(self) -> str | None: ...
 
 
+#: A plan made ahead: the lion, its start (where its head dancer's step ends) and the goal.
+PlanKey = tuple[int, tuple[float, float], tuple[float, float]]
+
+
+class PlanService(Protocol):
+    """Plans made elsewhere (another process) for ``Director.work_ahead``: the same pure
+    function of start and goal as the stage's planner."""
+
+    def ask(self, keys: Sequence[PlanKey]) -> None:
+        """Plan each of ``keys`` (a key asked already is not planned again)."""
+
+    def answers(self) -> list[tuple[PlanKey, PlanLike]]:
+        """The plans made since the last call."""
+
+
 class PlannerLike(Protocol):
     """What the navigator needs of a planner (``core.planner.Planner``)."""
 
@@ -392,7 +407,7 @@ class Navigator:
         self._blocked = [0] * len(goals)
         self._best = [np.inf] * len(goals)  # lowest NF1 value at the head since the plan
         # plans made ahead: (lion, start, goal) -> plan (see ``plan_ahead``)
-        self._ahead: dict[tuple[int, tuple[float, float], tuple[float, float]], PlanLike] = {}
+        self._ahead: dict[PlanKey, PlanLike] = {}
         self._path_lists: dict[int, tuple[Array, list[list[float]], list[float]]] = {}
         self.ahead_used = 0
         """How many plans made ahead (:meth:`plan_ahead`) a goal command has used."""
@@ -440,25 +455,32 @@ class Navigator:
                 out.append((x, z, self.radius))
         return out
 
-    def planned_ahead(self, lion: int, places: Array, goal: tuple[float, float]) -> bool:
-        """A plan of ``lion`` from where its head dancer's step ends (``places (N, 2)``) to
-        ``goal`` was made ahead and is kept (see :meth:`plan_ahead`)."""
-        start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
-        return (lion, start, goal) in self._ahead
+    @staticmethod
+    def ahead_key(lion: int, places: Array, goal: tuple[float, float]) -> PlanKey:
+        """The key of a plan ahead of ``lion`` from where its head dancer's step ends
+        (``places (N, 2)``) to ``goal``."""
+        return (lion, (float(places[2 * lion, 0]), float(places[2 * lion, 1])), goal)
 
-    def plan_ahead(self, lion: int, places: Array, goal: tuple[float, float]) -> bool:
-        """Plan ``lion`` from where its head dancer's step ends (``places (N, 2)``) to
-        ``goal`` now, for a goal command due later (the director calls this in quiet
-        frames). Kept until that command uses it; an older plan ahead of the lion to the same
-        goal is dropped. False when that plan is kept already (nothing was done)."""
-        start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
-        key = (lion, start, goal)
+    def has_ahead(self, key: PlanKey) -> bool:
+        """The plan ahead ``key`` was made and is kept (see :meth:`plan_ahead`)."""
+        return key in self._ahead
+
+    def plan_ahead(self, key: PlanKey) -> bool:
+        """Plan ``key`` (:meth:`ahead_key`) now, for a goal command due later (the director
+        calls this in the wait after a frame). Kept until that command uses it (see
+        :meth:`keep_ahead`). False when that plan is kept already (nothing was done)."""
         if key in self._ahead:
             return False
-        for old in [k for k in self._ahead if k[0] == lion and k[2] == goal]:
-            del self._ahead[old]
-        self._ahead[key] = self.planner.plan(start, goal)
+        self.keep_ahead(key, self.planner.plan(key[1], key[2]))
         return True
+
+    def keep_ahead(self, key: PlanKey, plan: PlanLike) -> None:
+        """Keep ``plan``, made ahead for ``key`` (here or by a ``PlanService``), until the
+        goal command uses it; an older plan ahead of the lion to the same goal is dropped."""
+        lion, _, goal = key
+        for old in [k for k in self._ahead if k[0] == lion and k[2] == goal and k != key]:
+            del self._ahead[old]
+        self._ahead[key] = plan
 
     def replan(self, t: float, lion: int, places: Array) -> PlanRecord | None:
         """Plan ``lion`` from where its head dancer's step ends to its goal (on the stage's

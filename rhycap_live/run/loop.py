@@ -18,15 +18,19 @@ When drawing is slow, draws are dropped, never frames, so the show keeps the dru
 from __future__ import annotations
 
 import contextlib
+import gc
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 from time import perf_counter
 
 from ..core.conductor import HitRecord
 from ..core.director import Director, Frame
+from ..core.planner import Planner
 from .clock import Clock, FileClock
+from .plan_worker import PlanWorker
 from .profile import Profile
 from .sinks import Display, Sink, SinkFactory
 from .source import Source
@@ -80,6 +84,35 @@ class RunSummary:
         self.clamped_frames += int(frame.poses.clamped.any())
 
 
+def budget(
+    seconds: float,
+    left: Callable[[], float] | None = None,
+    now: Callable[[], float] = perf_counter,
+) -> Callable[[], bool]:
+    """The ``more`` of one ``Director.work_ahead``: True while the time spent since this was
+    made, plus as long again as the last part took (the time since the previous call), is
+    within ``seconds``, and that last part's length is within ``left()`` (the seconds left
+    before the frame's time, less ``AHEAD_MARGIN_S``), so a part that would likely overrun
+    is not started. ``now``: the clock (seconds) that measures the parts."""
+    start = now()
+    last = start
+
+    def more() -> bool:
+        nonlocal last
+        t = now()
+        part, last = t - last, t
+        if t - start + part > seconds:
+            return False
+        return left is None or part <= left()
+
+    return more
+
+
+def _left(clock: Clock, t: float) -> float:
+    """Seconds left for work ahead before the frame at ``t`` (less ``AHEAD_MARGIN_S``)."""
+    return t - AHEAD_MARGIN_S - clock.now()
+
+
 def frame_count(seconds: float, fps: float) -> int:
     """Frames of a run of ``seconds`` at ``fps``, both ends included (``t = 0 .. seconds``)."""
     return math.floor(seconds * fps + 1e-9) + 1
@@ -104,6 +137,8 @@ class Run:
             anew for each frame; tests give so many parts a frame); None: no work ahead.
             The wall clock always works ahead, within ``AHEAD_BUDGET_S`` of each wait.
             Working ahead or not gives the same frames, bit for bit.
+        plan_worker: when working ahead on a stage, make the plans ahead in a second
+            process (``run.plan_worker``) rather than in the show's.
     """
 
     director: Director
@@ -115,6 +150,7 @@ class Run:
     stop: Callable[[], bool] = lambda: False
     summary: RunSummary = field(default_factory=RunSummary)
     ahead: Callable[[], Callable[[], bool]] | None = None
+    plan_worker: bool = True
 
 
 def _name(sink: Sink) -> str:
@@ -142,19 +178,24 @@ def run_frames(run: Run) -> RunSummary:
 
         prepared_k, prepared_s = -1, 0.0  # the frame prepared last, and how long it took
         ahead_s = 0.0  # the work ahead done in the wait before the next frame, seconds
+        worker = None
+        if run.plan_worker and (clock.wall or run.ahead is not None):
+            nav = director.navigator
+            if nav is not None and isinstance(nav.planner, Planner):
+                worker = PlanWorker(nav.planner, director.goals_coming())
+                stack.callback(worker.close)
 
         def work_ahead(more: Callable[[], bool]) -> None:
-            nonlocal ahead_s
+            nonlocal ahead_s, worker
             a0 = perf_counter()
-            director.work_ahead(more)
+            director.work_ahead(more, worker)
+            if worker is not None and worker.failed is not None:
+                summary.messages.append(worker.failed)
+                source.conductor.messages.append(worker.failed)  # on the screen too
+                worker = None
             ahead_s += perf_counter() - a0
             if profile is not None:
                 profile.add("ahead", perf_counter() - a0)
-
-        def wall_more(k: int) -> Callable[[], bool]:
-            """Time left for work ahead before frame ``k``, on the wall clock."""
-            until = perf_counter() + AHEAD_BUDGET_S
-            return lambda: perf_counter() < until and clock.now() < k / fps - AHEAD_MARGIN_S
 
         def prepare(k: int) -> float:
             """``Director.prepare`` of frame ``k`` (once); returns its seconds."""
@@ -196,6 +237,12 @@ def run_frames(run: Run) -> RunSummary:
             if run.ahead is not None and not clock.wall:
                 work_ahead(run.ahead())
 
+        if clock.wall:
+            # what was made before the show lives through it: out of the collector's way,
+            # so a collection in a frame walks only what the show makes
+            gc.collect()
+            gc.freeze()
+            stack.callback(gc.unfreeze)
         clock.start()
         k = 0
         while frames is None or k < frames:
@@ -214,7 +261,8 @@ def run_frames(run: Run) -> RunSummary:
             if frames is None or k < frames:
                 if clock.wall:
                     prepare(k)  # what the frame's hits cannot change, in the wait before it
-                    work_ahead(wall_more(k))  # and the next instant's steps, in what is left
+                    # and the next instant's steps and plans, in what is left
+                    work_ahead(budget(AHEAD_BUDGET_S, partial(_left, clock, k / fps)))
                 clock.wait(k / fps)
         summary.wall_seconds = clock.now() if clock.wall else None
     return summary

@@ -83,9 +83,11 @@ def test_bench_director_small_troupe() -> None:
     assert res["plans_failed"] <= res["plans"]
     assert res["ms_median"] <= res["ms_p95"] <= res["ms_p99"] <= res["ms_max"]
     assert _positive(res["fps"]) and 0.0 <= res["plan_share"] <= 1.0
-    # the goal key (beat 1, inside the 0.75 s at 112 bpm) replans both lions in the frames,
-    # on the fields filled when it was scheduled: none is filled in the frames
-    assert res["goal_keys"] == 2 and res["plans"] >= 2 and res["plans_traced"] >= 2
+    # the goal key (beat 1, inside the 0.75 s at 112 bpm) replans both lions, in the frames
+    # or ahead by the planning process, on the fields filled when it was scheduled: none is
+    # filled in the frames
+    assert res["goal_keys"] == 2 and res["plans_traced"] >= 2
+    assert res["plans"] + res["plans_ahead_used"] >= 2
     assert res["fields_setup"] == 4 and res["fields_in_frames"] == 0
     assert res["ms_max_by_kind"]["plans"] is not None
     # the frames took over instants started ahead, in the wait after the frame before

@@ -5,7 +5,7 @@ the director start it again at its time."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +16,8 @@ from rhycap_live.bench.planner import troupe_stage
 from rhycap_live.core.commands import ActionCommand, GoalCommand, PlaySettings, script_commands
 from rhycap_live.core.director import Director, Frame, default_starts
 from rhycap_live.core.mapping import Mapping
+from rhycap_live.core.navigation import PlanKey, PlanLike
+from rhycap_live.core.planner import Planner
 from rhycap_live.core.script import ActionCode
 from rhycap_live.core.stage import LionSpec, Stage
 from rhycap_live.formats.bundled import PLAY, bundled_file
@@ -168,3 +170,69 @@ def test_the_loop_works_ahead_on_the_wall_clock_and_the_trace_bytes_stay(
     plain = trace("file", None, None)
     assert trace("ahead", None, 2) == plain
     assert trace("wall", WallClock(time, time.sleep), None) == plain
+
+
+class Service:
+    """A ``PlanService`` in this process: answers every key asked at the next call (or,
+    ``silent``, never)."""
+
+    def __init__(self, planner: Planner, silent: bool = False) -> None:
+        self.planner, self.silent = planner, silent
+        self.asked: list[PlanKey] = []
+        self.answered = 0
+
+    def ask(self, keys: Sequence[PlanKey]) -> None:
+        self.asked += [k for k in keys if k not in self.asked]
+
+    def answers(self) -> list[tuple[PlanKey, PlanLike]]:
+        if self.silent:
+            return []
+        out = [(k, self.planner.plan(k[1], k[2])) for k in self.asked]
+        self.answered += len(out)
+        self.asked = []
+        return out
+
+
+@pytest.mark.parametrize("silent", [False, True])
+def test_plans_from_a_service_change_nothing_and_a_silent_one_neither(silent: bool) -> None:
+    """The goal keys' plans asked of a service and kept when it answers: the frames are
+    those made without one; an instant whose goals wait for their plans is not started
+    ahead, and when no plan comes its frame plans them (the same frames still)."""
+    plain = run(troupe(), 600, "none")
+    worked = troupe()
+    nav = worked.navigator
+    assert nav is not None and isinstance(nav.planner, Planner)
+    service = Service(Planner(nav.planner.stage, nav.planner.radius), silent)
+    frames = []
+    for k in range(600):
+        frames.append(worked.advance(k / FPS))
+        worked.work_ahead(parts(None), service)
+    assert_same(frames, plain)
+    assert nav.ahead_used == (0 if silent else 8)  # every goal key's, when answered
+    assert service.answered == (0 if silent else 8)
+    assert worked.taken_ahead >= 6
+
+
+def test_a_budget_does_not_start_a_part_as_long_as_the_last_that_would_overrun() -> None:
+    """``run.loop.budget``: 2 ms; parts of 0.6 ms: a third is started (1.2 ms spent, it
+    would end at 1.8), a fourth not (it would end at 2.4); a part of 1.2 ms is not followed
+    by another; and no part is started that would end past the frame's time."""
+    from rhycap_live.run.loop import budget
+
+    clock = [0.0]
+    more = budget(0.002, now=lambda: clock[0])
+    calls = []
+    for part in (0.0, 0.0006, 0.0006, 0.0006):
+        clock[0] += part
+        calls.append(more())
+    assert calls == [True, True, True, False]
+    clock[0] = 0.0
+    more = budget(0.002, now=lambda: clock[0])
+    assert more()
+    clock[0] += 0.0012
+    assert not more()  # 1.2 ms spent, and as long again would end at 2.4 ms
+    clock[0] = 0.0
+    more = budget(0.002, left=lambda: 0.0003, now=lambda: clock[0])
+    assert more()
+    clock[0] += 0.0005
+    assert not more()  # only 0.3 ms left before the frame

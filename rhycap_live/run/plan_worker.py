@@ -1,0 +1,143 @@
+"""Plans ahead made in a second process: the wall-clock loop's ``PlanService``.
+
+A plan is a pure function of the stage, its start and its goal (``core.planner``), and the
+planner's loops run in Python, so in the show's own process a plan holds the interpreter
+for milliseconds. The worker is a second process with its own planner of the same stage:
+the loop asks it for the plans the director wants ahead (``Director.work_ahead``), it
+answers through a pipe, and the director keeps the answers until the goal commands use
+them. The same code on the same stage gives the same plan bit for bit in either process, so
+the frames do not depend on whether the worker answered in time (a goal whose plan has not
+come is planned in its frame, as without a worker). A worker that dies or cannot start is
+reported once and the show plans in its own process; it never stops the show.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import socket
+import subprocess
+import sys
+from collections.abc import Sequence
+from multiprocessing.connection import Connection
+
+from ..core.navigation import PlanKey, PlanLike
+from ..core.planner import Planner
+
+
+def _serve(conn: Connection) -> None:
+    """The worker process: build the planner sent first and fill the fields of the goals
+    sent with it, then plan each key received until ``None`` (or the pipe closes)."""
+    stage, radius, smoothing, cache_bytes, goals = conn.recv()
+    planner = Planner(stage, radius, smoothing, cache_bytes)
+    for goal in goals:
+        planner.prefetch(goal)
+    conn.send(None)  # ready
+    while True:
+        try:
+            key = conn.recv()
+        except (EOFError, OSError):
+            return
+        if key is None:
+            return
+        _, start, goal = key
+        conn.send((key, planner.plan(start, goal)))
+
+
+class PlanWorker:
+    """A second process (``python -m rhycap_live.run.plan_worker``, not a fork of the show,
+    which runs threads) planning on a copy of ``planner`` (its stage, radius, smoothing),
+    with the fields of ``goals`` (the goals known before the show) filled before it plans.
+
+    Attributes:
+        failed: why the worker stopped answering (None while it works); the loop tells it.
+        ready: its planner is built and the goals' fields filled (it answers at once).
+    """
+
+    def __init__(self, planner: Planner, goals: Sequence[tuple[float, float]] = ()) -> None:
+        ours, theirs = socket.socketpair()
+        self._asked: set[PlanKey] = set()
+        self.failed: str | None = None
+        self.ready = False
+        self._process: subprocess.Popen[bytes] | None = None
+        try:
+            self._process = subprocess.Popen(
+                [sys.executable, "-m", __name__, str(theirs.fileno())],
+                pass_fds=[theirs.fileno()],
+                stdin=subprocess.DEVNULL,
+                stdout=subprocess.DEVNULL,
+            )
+        except OSError as err:
+            self.failed = f"the planning process did not start ({err}); planning in the show"
+        finally:
+            theirs.close()
+        self._conn = Connection(ours.detach())
+        if self._process is not None:
+            args = (
+                planner.stage,
+                planner.radius,
+                planner.smoothing,
+                planner.cache_bytes,
+                list(goals),
+            )
+            try:
+                self._conn.send(args)
+            except OSError as err:
+                self._fail(err)
+
+    def ask(self, keys: Sequence[PlanKey]) -> None:
+        """Send the keys not asked yet."""
+        for key in keys:
+            if self.failed is not None:
+                return
+            if key in self._asked:
+                continue
+            try:
+                self._conn.send(key)
+            except (OSError, ValueError) as err:
+                self._fail(err)
+                return
+            self._asked.add(key)
+
+    def answers(self) -> list[tuple[PlanKey, PlanLike]]:
+        """The plans that came since the last call (never waits)."""
+        out: list[tuple[PlanKey, PlanLike]] = []
+        try:
+            while self.failed is None and self._conn.poll():
+                got = self._conn.recv()
+                if got is None:
+                    self.ready = True
+                    continue
+                key, plan = got
+                self._asked.discard(key)
+                out.append((key, plan))
+        except (EOFError, OSError) as err:
+            self._fail(err)
+        return out
+
+    def wait_ready(self, timeout: float) -> bool:
+        """Wait up to ``timeout`` seconds for :attr:`ready` (before anything is asked)."""
+        try:
+            if not self.ready and self.failed is None and self._conn.poll(timeout):
+                self.answers()
+        except (EOFError, OSError) as err:
+            self._fail(err)
+        return self.ready
+
+    def _fail(self, err: BaseException) -> None:
+        self.failed = f"the planning process stopped ({type(err).__name__}); planning in the show"
+
+    def close(self) -> None:
+        """Stop the worker (at once if it does not stop within a second)."""
+        with contextlib.suppress(OSError, ValueError):
+            self._conn.send(None)
+        self._conn.close()
+        if self._process is not None:
+            try:
+                self._process.wait(timeout=1.0)
+            except subprocess.TimeoutExpired:
+                self._process.kill()
+                self._process.wait()
+
+
+if __name__ == "__main__":
+    _serve(Connection(int(sys.argv[1])))
