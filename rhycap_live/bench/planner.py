@@ -605,13 +605,15 @@ def bench_director(
     fps: float = DEFAULT_FPS,
     warmup: int = WARMUP_FRAMES,
     ahead: bool = True,
+    paced: bool | None = None,
 ) -> dict[str, Any]:
     """Time the frames of the troupe of ``stage`` walking the procession (repeated to cover
     ``seconds``) at ``fps``: ``Director.advance`` and, with ``ahead``, what the live loop
     does in the wait after it: ``Director.work_ahead`` for at most
     ``run.loop.AHEAD_BUDGET_S``, the plans ahead made by a planning process
-    (``run.plan_worker``), the frames paced on the wall clock as the show paces them
-    (without ``ahead`` they run back to back). Both parts are counted in the frame. The
+    (``run.plan_worker``). Both parts are counted in the frame. ``paced`` (default: as
+    ``ahead``): each frame waits for its time on the wall clock, as in a show (a frame after
+    a wait costs more than one run straight after another). The
     director is built as ``rhycap-live play`` builds it
     (:func:`rhycap_live.app.build_director`); its planner is then wrapped to count and time
     the replans made in this process during the timed frames. ``warmup`` frames run first
@@ -652,10 +654,11 @@ def bench_director(
     if ahead:  # as in a show that has run a while: the worker's fields are filled
         worker = PlanWorker(inner, director.goals_coming())
         worker.wait_ready(WORKER_READY_S)
+    paced = ahead if paced is None else paced
     start = clock()
     for k in range(frames):
         t = k / fps
-        if ahead:
+        if paced:
             time.sleep(max(0.0, start + t - clock()))
         t0 = clock()
         frame = director.advance(t)
@@ -693,6 +696,7 @@ def bench_director(
         },
         "ms_mean": float(ms.mean()),
         "ahead": ahead,
+        "paced": paced,
         "ahead_ms": spread_ms(ahead_times * 1e3),
         "taken_ahead": director.taken_ahead,
         "fps": frames / total,
@@ -848,11 +852,11 @@ def troupe_frame_work(
     with moving goals, ``seconds`` of the procession at 60 fps, ``Director.advance`` and the
     work ahead in the wait after it timed (replans included). Returns ``lions``, ``p50_ms``,
     ``p99_ms``, ``max_ms``, ``plan_share`` (of the frame time), ``ahead_ms`` (the work ahead
-    alone), ``taken_ahead``, ``without_ahead`` (p50/p99/max of the same frames run without
-    working ahead, in the same run), ``p99_target_ms``, ``max_target_ms`` and ``pass``."""
+    alone), ``taken_ahead``, ``without_ahead`` (p50/p99/max of the same frames, paced the same,
+    without working ahead, in the same run), ``p99_target_ms``, ``max_target_ms`` and ``pass``."""
     stage = troupe_stage(lions)
     r = bench_director(stage, seconds)
-    bare = bench_director(stage, seconds, ahead=False)
+    bare = bench_director(stage, seconds, ahead=False, paced=True)
     return {
         "ahead_ms": r["ahead_ms"],
         "taken_ahead": r["taken_ahead"],

@@ -170,7 +170,8 @@ def planning_row(quick: bool) -> Row:
         f" frame {r['taken_ahead']} times; work ahead alone p99 {_ms(ahead['p99'])}, max"
         f" {_ms(ahead['max'])}), {seconds:g} s of the procession with moving goals; replans"
         f" {100 * r['plan_share']:.0f}% of the frame time. The same frames without working"
-        f" ahead: p50 {_ms(bare['p50'])}, p99 {_ms(bare['p99'])}, max {_ms(bare['max'])}"
+        f" ahead (paced the same): p50 {_ms(bare['p50'])}, p99 {_ms(bare['p99'])}, max"
+        f" {_ms(bare['max'])}"
     )
     return Row(what, limits, measured, note)
 

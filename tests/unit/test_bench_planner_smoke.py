@@ -35,7 +35,7 @@ DIRECTOR_KEYS = {
     "ms_median", "ms_p95", "ms_p99", "ms_max", "ms_mean", "fps", "plans", "plans_failed",
     "plans_traced", "plan_ms_total", "plan_share", "arrived", "travelled_m_mean", "wall_s",
     "frame_pass", "goal_keys", "ms_max_by_kind", "fields_setup", "fields_in_frames",
-    "plans_ahead_used", "ahead", "ahead_ms", "taken_ahead",
+    "plans_ahead_used", "ahead", "paced", "ahead_ms", "taken_ahead",
 }  # fmt: skip
 
 
