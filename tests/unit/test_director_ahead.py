@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from manual_time import ManualTime
 
 from rhycap_live.app import build_director, goal_commands
 from rhycap_live.bench.planner import troupe_stage
@@ -26,7 +27,6 @@ from rhycap_live.run.clock import WallClock
 from rhycap_live.run.loop import Run, run_frames
 from rhycap_live.run.sinks import TraceSink
 from rhycap_live.run.source import Source, conductor_for
-from tests.manual_time import ManualTime
 
 FPS = 60.0
 STEP = ActionCode(1, 1, 5, 4)
