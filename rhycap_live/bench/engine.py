@@ -42,6 +42,7 @@ from ..core.rotations import axis_angle, euler_zxy
 from ..core.script import Play
 from ..formats import bundled
 from ..formats.play import load_play
+from ..run.loop import AHEAD_BUDGET_S, budget
 from .report import banner, bench_parser, machine, parse, verdict, write_json
 
 Array = NDArray[np.float64]
@@ -103,9 +104,15 @@ def script_seconds() -> float:
 
 
 def bench_engine(
-    lions: int, seconds: float, fps: float = DEFAULT_FPS, warmup: int = WARMUP_FRAMES
+    lions: int,
+    seconds: float,
+    fps: float = DEFAULT_FPS,
+    warmup: int = WARMUP_FRAMES,
+    ahead: bool = False,
 ) -> dict[str, Any]:
-    """Time ``Director.advance`` over ``seconds`` of the bundled plays at ``fps``.
+    """Time ``Director.advance`` over ``seconds`` of the bundled plays at ``fps``; with
+    ``ahead``, also the work ahead the live loop does after it (``Director.work_ahead``
+    within ``run.loop.AHEAD_BUDGET_S``), counted in the frame.
 
     Frames ``k / fps`` for ``k = 0 .. round(seconds * fps) - 1`` (at least one); each lion runs
     the whole script. ``warmup`` frames are first run on a throwaway Director (untimed), so the
@@ -132,6 +139,8 @@ def bench_engine(
         t = k / fps
         t0 = clock()
         director.advance(t)
+        if ahead:
+            director.work_ahead(budget(AHEAD_BUDGET_S))
         times[k] = clock() - t0
 
     total = float(times.sum())
@@ -151,6 +160,8 @@ def bench_engine(
         "ms_max": float(ms.max()),
         "dancer_frames_per_s": dancers * frames / total,
         "wall_s": total,
+        "ahead": ahead,
+        "taken_ahead": director.taken_ahead,
     }
 
 

@@ -177,15 +177,22 @@ def planning_row(quick: bool) -> Row:
 
 
 def engine_row(quick: bool, measured: Sequence[Mapping[str, Any]] | None = None) -> Row:
-    """100 lions without a stage: the engine benchmark's row (``measured``: its rows, when
-    ``bench all`` has run them already)."""
+    """100 lions without a stage, working ahead as the live loop does (counted in the
+    frame); the note gives the engine benchmark's row without it (``measured``: its rows,
+    when ``bench all`` has run them already; else measured here too)."""
     lions = engine.TARGET_LIONS
-    res = next((r for r in measured or () if r["lions"] == lions), None)
-    if res is None:
-        seconds = QUICK_ENGINE_SECONDS if quick else engine.script_seconds()
-        res = engine.bench_engine(lions, seconds)
+    seconds = QUICK_ENGINE_SECONDS if quick else engine.script_seconds()
+    res = engine.bench_engine(lions, seconds, ahead=True)
+    bare = next((r for r in measured or () if r["lions"] == lions), None)
+    if bare is None:
+        bare = engine.bench_engine(lions, seconds)
     m = {"p50": res["ms_median"], "p99": res.get("ms_p99"), "max": res["ms_max"]}
-    note = f"Director.advance, {res['frames']} frames of the bundled plays"
+    note = (
+        f"Director.advance and the work ahead after it (at most {AHEAD_BUDGET_S * 1e3:g} ms;"
+        f" instants taken over by their frame: {res['taken_ahead']}), {res['frames']} frames"
+        f" of the bundled plays, back to back. Without working ahead: p50"
+        f" {_ms(bare['ms_median'])}, p99 {_ms(bare.get('ms_p99'))}, max {_ms(bare['ms_max'])}"
+    )
     return Row(f"{lions} lions, no stage", (Limit("max", MAX_MS),), m, note)
 
 

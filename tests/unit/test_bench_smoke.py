@@ -16,6 +16,7 @@ from rhycap_live.bench.engine import bench_engine, bench_ik, import_ikpy, run
 ENGINE_KEYS = {
     "lions", "dancers", "frames", "fps", "seconds", "warmup_frames",
     "ms_median", "ms_mean", "ms_p95", "ms_p99", "ms_max", "dancer_frames_per_s", "wall_s",
+    "ahead", "taken_ahead",
 }  # fmt: skip
 SOLVER_KEYS = {"solves_per_s", "pos_err_mean_m", "pos_err_max_m", "rot_err_mean_deg"}
 
@@ -32,6 +33,9 @@ def test_bench_engine_reports_frame_times() -> None:
     assert (res["lions"], res["dancers"], res["frames"]) == (2, 4, 30)
     _positive(res, ["ms_median", "ms_mean", "ms_p95", "ms_max", "dancer_frames_per_s", "wall_s"])
     assert res["ms_median"] <= res["ms_p95"] <= res["ms_max"]
+    assert not res["ahead"] and res["taken_ahead"] == 0
+    ahead = bench_engine(lions=2, seconds=2.0, ahead=True)
+    assert ahead["ahead"] and ahead["taken_ahead"] > 0  # the plays' first steps and more
 
 
 def test_bench_ik_reports_ours_and_the_peer() -> None:
