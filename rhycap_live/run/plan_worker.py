@@ -14,6 +14,7 @@ reported once and the show plans in its own process; it never stops the show.
 from __future__ import annotations
 
 import contextlib
+import signal
 import socket
 import subprocess
 import sys
@@ -65,6 +66,7 @@ class PlanWorker:
                 pass_fds=[theirs.fileno()],
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.DEVNULL,
+                stderr=subprocess.DEVNULL,  # its failure is told by the show, not a traceback
             )
         except OSError as err:
             self.failed = f"the planning process did not start ({err}); planning in the show"
@@ -139,5 +141,16 @@ class PlanWorker:
                 self._process.wait()
 
 
+def main(fd: int) -> int:
+    """The worker's entry point: serve on the socket ``fd``. Ctrl-C in the show's terminal
+    reaches the whole process group; the show stops the worker through the pipe."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        _serve(Connection(fd))
+    except Exception:  # the show sees the pipe close and tells it
+        return 1
+    return 0
+
+
 if __name__ == "__main__":
-    _serve(Connection(int(sys.argv[1])))
+    sys.exit(main(int(sys.argv[1])))

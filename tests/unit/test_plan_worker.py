@@ -64,3 +64,24 @@ def test_a_worker_that_dies_is_reported_and_asks_go_nowhere() -> None:
         time.sleep(0.02)
     worker.close()
     assert worker.failed is not None and "planning in the show" in worker.failed
+
+
+def test_ctrl_c_in_the_shows_terminal_leaves_the_worker_to_the_show() -> None:
+    """SIGINT reaches the whole process group; the worker goes on planning, and stops when
+    the show closes it."""
+    import signal
+
+    stage = troupe_stage(2, width=6.0, depth=12.0, discs=2, capacity=2, goal_keys=(1.0,))
+    spec = stage.lions[0]
+    assert spec.goal is not None
+    worker = PlanWorker(Planner(stage, R), [spec.goal])
+    try:
+        assert worker.wait_ready(60.0)
+        assert worker._process is not None
+        worker._process.send_signal(signal.SIGINT)
+        key: PlanKey = (0, spec.start[:2], spec.goal)
+        worker.ask([key])
+        assert [k for k, _ in collect(worker, 1)] == [key]
+    finally:
+        worker.close()
+    assert worker.failed is None and worker._process.returncode == 0
