@@ -18,7 +18,7 @@ def collect(worker: PlanWorker, n: int, timeout: float = 60.0) -> list[tuple[Pla
     """Answers until ``n`` came (the worker builds its planner first)."""
     got: list[tuple[PlanKey, PlanLike]] = []
     end = time.monotonic() + timeout
-    while len(got) < n and time.monotonic() < end:
+    while len(got) < n and worker.failed is None and time.monotonic() < end:
         got += worker.answers()
         time.sleep(0.01)
     return got
