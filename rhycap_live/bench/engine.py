@@ -135,6 +135,8 @@ def bench_engine(
     director.schedule(commands)
     times = np.empty(frames)
     clock = time.perf_counter
+    if ahead:
+        director.prepare(0.0)  # as the show does before it starts (``run.loop``)
     for k in range(frames):
         t = k / fps
         t0 = clock()

@@ -655,6 +655,8 @@ def bench_director(
         worker = PlanWorker(inner, director.goals_coming())
         worker.wait_ready(WORKER_READY_S)
     paced = ahead if paced is None else paced
+    if ahead:
+        director.prepare(0.0)  # as the show does before it starts (``run.loop``)
     start = clock()
     for k in range(frames):
         t = k / fps

@@ -9,7 +9,8 @@ the director prepares it with the commands known before it (``Source.ahead``,
 the source hands over the hits that came and what they bring, the director schedules that
 and advances (the new hits' accents), and every sink observes the frame. Preparing ahead or
 not gives the same frames, bit for bit (file time runs the same steps without the wait).
-On the wall clock the rest of the wait, up to ``AHEAD_BUDGET_S``, goes to
+The first frame is prepared before the clock starts. On the wall clock the rest of each
+wait, up to ``AHEAD_BUDGET_S``, goes to
 ``Director.work_ahead`` (the goals' plans and the next instant's steps, on a fork the
 instant's frame takes over): that too leaves every frame as it would be without it.
 When drawing is slow, draws are dropped, never frames, so the show keeps the drummer's time.
@@ -238,6 +239,7 @@ def run_frames(run: Run) -> RunSummary:
                 work_ahead(run.ahead())
 
         if clock.wall:
+            prepare(0)  # the first frame (every lion's first step), before the show starts
             # what was made before the show lives through it: out of the collector's way,
             # so a collection in a frame walks only what the show makes
             gc.collect()
