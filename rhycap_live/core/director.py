@@ -25,9 +25,9 @@ import copy
 import heapq
 import math
 from collections import defaultdict, deque
-from collections.abc import Callable, Generator, Iterable, Sequence
+from collections.abc import Callable, Generator, Iterable, Mapping, Sequence
 from dataclasses import dataclass
-from typing import TypeAlias, TypeVar
+from typing import Any, TypeAlias, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -322,21 +322,14 @@ class Director:
         ahead = self._ahead
         if ahead is not None and ahead.t <= t + _DUE_EPS:  # it comes before every queued one
             self._ahead = None
-            if ahead.failed:
+            while not ahead.step():  # what is left of it
+                pass
+            if ahead.failed:  # start it here, where it raises
                 records.extend(_finish(self._instant(ahead.t, ahead.entries)))
             else:
-                while not ahead.step():
-                    pass
-                if ahead.failed:  # in its last part: start it here, where it raises
-                    records.extend(_finish(self._instant(ahead.t, ahead.entries)))
-                else:
-                    records.extend(self._adopt(ahead))
+                records.extend(self._adopt(ahead))
         while self._queue and self._queue[0][0] <= t + _DUE_EPS:
-            t_cmd = self._queue[0][0]
-            entries = []
-            while self._queue and self._queue[0][0] == t_cmd:
-                entries.append(heapq.heappop(self._queue))
-            records.extend(_finish(self._instant(t_cmd, entries)))
+            records.extend(_finish(self._instant(*self._pop_instant())))
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
         poses = self._accented_poses(t, lower, upper)
@@ -377,10 +370,10 @@ class Director:
         with goals whose plans are still being made waits for them before it starts."""
         started = self.t if self._prepared is None else self._prepared.t
         nav = self.navigator
-        asked: list[PlanKey] = []
+        asked: list[tuple[float, PlanKey]] = []
         if nav is not None:
             if plans is None:
-                for key in self._goals_ready(started):
+                for _, key in self._goals_ready(started):
                     if not more():
                         return
                     nav.plan_ahead(key)
@@ -388,20 +381,14 @@ class Director:
                 for key, plan in plans.answers():
                     nav.keep_ahead(key, plan)
                 asked = self._goals_ready(started)
-                plans.ask(asked)
+                plans.ask([key for _, key in asked])
         ahead = self._ahead
         if ahead is None and self._queue:
             t_next = self._queue[0][0]
-            waiting = {(lion, goal) for lion, _, goal in asked}
-            if any(
-                isinstance(c, GoalCommand) and (c.lion, c.goal) in waiting
-                for _, _, c in self._queue_at(t_next)
-            ):
-                return  # its plans come from the service
+            if any(t_goal == t_next for t_goal, _ in asked):
+                return  # its goals' plans are coming from the service
             if t_next > started + _DUE_EPS and more():  # (a late one: the next prepare's)
-                entries = []
-                while self._queue and self._queue[0][0] == t_next:
-                    entries.append(heapq.heappop(self._queue))
+                t_next, entries = self._pop_instant()
                 fork = self._fork()
                 ahead = _Ahead(t_next, entries, fork, fork._instant(t_next, entries))
                 self._ahead = ahead
@@ -409,16 +396,13 @@ class Director:
             while more() and not ahead.step():
                 pass
 
-    def _queue_at(self, t: float) -> list[_Entry]:
-        """The queued entries of the instant ``t`` (the queue's first), unchanged."""
-        out, todo = [], [0]
-        queue = self._queue
-        while todo:  # the heap's entries at ``t`` form a subtree at its root
-            i = todo.pop()
-            if i < len(queue) and queue[i][0] == t:
-                out.append(queue[i])
-                todo += [2 * i + 1, 2 * i + 2]
-        return out
+    def _pop_instant(self) -> tuple[float, list[_Entry]]:
+        """Take the first instant's entries off the queue (in the order scheduled)."""
+        t = self._queue[0][0]
+        entries = []
+        while self._queue and self._queue[0][0] == t:
+            entries.append(heapq.heappop(self._queue))
+        return t, entries
 
     def _fork(self) -> Director:
         """A copy of the director whose starting of an instant leaves this one as it was:
@@ -506,8 +490,9 @@ class Director:
         face[heads] = accent.face
         return upper, bend, face
 
-    def _goals_ready(self, t: float) -> list[PlanKey]:
-        """The plans ahead wanted now (soonest first, not made yet): of the queued goal
+    def _goals_ready(self, t: float) -> list[tuple[float, PlanKey]]:
+        """The plans ahead wanted now, with their goal commands' times (soonest first, not
+        made yet): of the queued goal
         commands (absolute goals, due after ``t``, the time of the last frame started),
         those whose lion cannot start a step before them (the goal is due by the end of its
         current step, or at the next instant), so the plan's start is known: where that
@@ -521,10 +506,10 @@ class Director:
             heapq.heappop(ahead)
         if nav is None or not ahead:
             return []
-        t_next = self._ahead.t if self._ahead is not None else math.inf
+        forked = self._ahead.t if self._ahead is not None else None
+        t_next = math.inf if forked is None else forked
         if self._queue:
             t_next = min(t_next, self._queue[0][0])
-        forked = self._ahead.t if self._ahead is not None else None
         wanted = []
         for t_goal, _, lion, goal in sorted(ahead):
             if t_goal == forked:
@@ -533,7 +518,7 @@ class Director:
             if t_goal <= due + _DUE_EPS:
                 key = nav.ahead_key(lion, self.places, goal)
                 if not nav.has_ahead(key):
-                    wanted.append(key)
+                    wanted.append((t_goal, key))
         return wanted
 
     def goals_coming(self) -> list[tuple[float, float]]:
@@ -597,7 +582,7 @@ class Director:
             if kind == "stance":
                 records.extend((yield from self._start_stance(t, from_form, to_form, cmds)))
             else:
-                records.extend(self._start_gesture(t, from_form, to_form, cmds))
+                records.extend((yield from self._start_gesture(t, from_form, to_form, cmds)))
             yield
         records.sort(key=lambda r: (r.dancer, r.kind))
         return records
@@ -630,13 +615,9 @@ class Director:
         # heads and tails keyed in one batch (the posers work row by row)
         rows = np.concatenate([heads, tails])
         ctx = join_contexts(head_ctx, tail_ctx)
-        # the start pose and one key pose per poser
-        poses = [np.concatenate([head_pose, tail_pose])]
-        for node in path:
-            poses.append(STANCE_POSERS[node.poser](poses[-1], ctx, node))
-            yield
+        start = np.concatenate([head_pose, tail_pose])
+        keys = yield from _poser_keys(STANCE_POSERS, start, ctx, path)
         both = np.concatenate([e, e])
-        keys = np.stack(poses, axis=1)
         records = self._set_keys(self._lower, rows, keys, t, cmds + cmds, path, "stance", both)
         yield
         self.places[rows] = ctx.pelvis_target
@@ -876,17 +857,14 @@ class Director:
 
     def _start_gesture(
         self, t: float, from_form: int, to_form: int, cmds: list[ActionCommand]
-    ) -> list[ActionRecord]:
+    ) -> _Work[list[ActionRecord]]:
         lions = np.array([c.lion for c in cmds])
         heads = 2 * lions
         e = _exaggerations(cmds)
         ctx = GestureContext(facing=np.array([c.code.side for c in cmds]), e=e)
         path = GESTURE_GRAPH.compose(from_form, to_form)
-        pose = self._upper.sample(t, heads)
-        keys = [pose]
-        for node in path:
-            keys.append(GESTURE_POSERS[node.poser](keys[-1], ctx, node))
-        records = self._set_keys(self._upper, heads, np.stack(keys, 1), t, cmds, path, "gesture", e)
+        keys = yield from _poser_keys(GESTURE_POSERS, self._upper.sample(t, heads), ctx, path)
+        records = self._set_keys(self._upper, heads, keys, t, cmds, path, "gesture", e)
         for c in cmds:
             self.gesture_form[c.lion] = to_form
         return records
@@ -932,6 +910,21 @@ class Director:
                 )
             )
         return records
+
+
+def _poser_keys(
+    posers: Mapping[str, Callable[[Array, Any, Node], Array]],
+    start: Array,
+    ctx: object,
+    path: tuple[Node, ...],
+) -> _Work[Array]:
+    """Key poses ``(M, K + 1, D)`` of an action: ``start (M, D)`` and one per poser of
+    ``path``, each from the one before (a pause after each)."""
+    keys = [start]
+    for node in path:
+        keys.append(posers[node.poser](keys[-1], ctx, node))
+        yield
+    return np.stack(keys, axis=1)
 
 
 def _exaggerations(cmds: list[ActionCommand]) -> Array:

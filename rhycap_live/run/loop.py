@@ -194,9 +194,10 @@ def run_frames(run: Run) -> RunSummary:
                 summary.messages.append(worker.failed)
                 source.conductor.messages.append(worker.failed)  # on the screen too
                 worker = None
-            ahead_s += perf_counter() - a0
+            spent = perf_counter() - a0
+            ahead_s += spent
             if profile is not None:
-                profile.add("ahead", perf_counter() - a0)
+                profile.add("ahead", spent)
 
         def prepare(k: int) -> float:
             """``Director.prepare`` of frame ``k`` (once); returns its seconds."""
