@@ -59,7 +59,16 @@ from ..formats.play import load_play
 from ..run.loop import AHEAD_BUDGET_S, budget
 from ..run.plan_worker import PlanWorker
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
-from .report import banner, bench_parser, machine, parse, spread_ms, verdict, write_json
+from .report import (
+    banner,
+    bench_parser,
+    machine,
+    parse,
+    spread_ms,
+    spread_text,
+    verdict,
+    write_json,
+)
 
 Array = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -892,15 +901,9 @@ def frame_lines(rows: list[dict[str, Any]]) -> list[str]:
         f" {r['fields_setup']}, in the frames {r['fields_in_frames']}; goal plans made ahead"
         f" {r['plans_ahead_used']} of {r['goal_keys']}",
         f"  work ahead in the wait after each frame (at most {AHEAD_BUDGET_S * 1e3:g} ms, counted"
-        f" in the frame): {_spread(r['ahead_ms'])}; instants started ahead and taken over by"
+        f" in the frame): {spread_text(r['ahead_ms'])}; instants started ahead and taken over by"
         f" their frame: {r['taken_ahead']}",
     ]
-
-
-def _spread(ms: dict[str, Any]) -> str:
-    if ms.get("p99") is None:
-        return "none"
-    return f"p50 {ms['p50']:.2f} ms, p99 {ms['p99']:.2f} ms, max {ms['max']:.2f} ms"
 
 
 def report_lines(res: dict[str, Any]) -> list[str]:

@@ -7,7 +7,7 @@ import argparse
 import json
 import os
 import platform
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -78,3 +78,11 @@ def spread_ms(ms: Sequence[float] | np.ndarray) -> dict[str, float | int | None]
         "p99": float(np.percentile(a, 99)),
         "max": float(a.max()),
     }
+
+
+def spread_text(ms: Mapping[str, Any]) -> str:
+    """``p50 …, p99 …, max … ms`` of a :func:`spread_ms` (or any ``p50``/``p99``/``max``
+    mapping); ``none`` when nothing was measured."""
+    if ms.get("p99") is None:
+        return "none"
+    return f"p50 {ms['p50']:.2f} ms, p99 {ms['p99']:.2f} ms, max {ms['max']:.2f} ms"

@@ -35,7 +35,7 @@ from typing import Any
 from ..run.loop import AHEAD_BUDGET_S
 from . import engine
 from .live import EffectFactory, HeadAccent
-from .report import verdict
+from .report import spread_text, verdict
 
 #: The frame rate of the targets (the hit rows are also run at 120 fps).
 FPS = 60.0
@@ -108,10 +108,6 @@ def stats(ms: Mapping[str, Any] | None) -> dict[str, float | None] | None:
     return {key: ms.get(key) for key in ("p50", "p99", "max")}
 
 
-def _ms(value: float | None) -> str:
-    return "-" if value is None else f"{value:.2f} ms"
-
-
 def _cell(value: float | None) -> str:
     return "-" if value is None else f"{value:.2f}"
 
@@ -167,11 +163,10 @@ def planning_row(quick: bool) -> Row:
     note = (
         f"Director.advance and the work ahead in the wait after it (at most"
         f" {AHEAD_BUDGET_S * 1e3:g} ms: the next instant's steps and plans, taken over by its"
-        f" frame {r['taken_ahead']} times; work ahead alone p99 {_ms(ahead['p99'])}, max"
-        f" {_ms(ahead['max'])}), {seconds:g} s of the procession with moving goals; replans"
+        f" frame {r['taken_ahead']} times; work ahead alone {spread_text(ahead)}),"
+        f" {seconds:g} s of the procession with moving goals; replans"
         f" {100 * r['plan_share']:.0f}% of the frame time. The same frames without working"
-        f" ahead (paced the same): p50 {_ms(bare['p50'])}, p99 {_ms(bare['p99'])}, max"
-        f" {_ms(bare['max'])}"
+        f" ahead (paced the same): {spread_text(bare)}"
     )
     return Row(what, limits, measured, note)
 
@@ -186,12 +181,12 @@ def engine_row(quick: bool, measured: Sequence[Mapping[str, Any]] | None = None)
     bare = next((r for r in measured or () if r["lions"] == lions), None)
     if bare is None:
         bare = engine.bench_engine(lions, seconds)
+    without = {"p50": bare["ms_median"], "p99": bare.get("ms_p99"), "max": bare["ms_max"]}
     m = {"p50": res["ms_median"], "p99": res.get("ms_p99"), "max": res["ms_max"]}
     note = (
         f"Director.advance and the work ahead after it (at most {AHEAD_BUDGET_S * 1e3:g} ms;"
         f" instants taken over by their frame: {res['taken_ahead']}), {res['frames']} frames"
-        f" of the bundled plays, back to back. Without working ahead: p50"
-        f" {_ms(bare['ms_median'])}, p99 {_ms(bare.get('ms_p99'))}, max {_ms(bare['ms_max'])}"
+        f" of the bundled plays, back to back. Without working ahead: {spread_text(without)}"
     )
     return Row(f"{lions} lions, no stage", (Limit("max", MAX_MS),), m, note)
 
