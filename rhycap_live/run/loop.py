@@ -43,6 +43,8 @@ DUE_SLACK = 1e-9
 #: long before the frame's time it stops doing so.
 AHEAD_BUDGET_S = 0.002
 AHEAD_MARGIN_S = 0.003
+#: On the wall clock, how often the loop polls the live ports while it waits, seconds.
+LISTEN_S = 0.002
 #: How many planner refusals a summary lists (a blocked goal refuses every step for hours).
 REFUSALS_KEPT = 50
 
@@ -266,6 +268,9 @@ def run_frames(run: Run) -> RunSummary:
                     prepare(k)  # what the frame's hits cannot change, in the wait before it
                     # and the next instant's steps and plans, in what is left
                     work_ahead(budget(AHEAD_BUDGET_S, partial(_left, clock, k / fps)))
+                    while clock.now() < k / fps - LISTEN_S:  # stamp hits as they come
+                        clock.wait(clock.now() + LISTEN_S)
+                        source.listen()
                 clock.wait(k / fps)
         summary.wall_seconds = clock.now() if clock.wall else None
     return summary

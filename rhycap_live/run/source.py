@@ -90,6 +90,14 @@ class PortEvents:
         self.ports = list(ports)
         self._held: list[MidiEvent] = []  # polled, but for a later frame
 
+    def listen(self) -> None:
+        """Poll every port now and keep what came for its frame: called while the loop
+        waits, so a port stamps a message a millisecond or two after it arrived rather
+        than at the next frame's poll (a port stamps the first message of a run, and any
+        whose RtMidi deltas add up to more than the time since, on the poll)."""
+        for port in self.ports:
+            self._held += port.poll()
+
     def __call__(self, t: float) -> list[MidiEvent]:
         events = self._held
         for port in self.ports:
@@ -140,6 +148,11 @@ class Source:
         if self.cursor is not None:
             commands += self.cursor.due(self.conductor.grid, t)
         return commands
+
+    def listen(self) -> None:
+        """While the loop waits: let live ports stamp what arrives (``PortEvents.listen``)."""
+        if isinstance(self.events, PortEvents):
+            self.events.listen()
 
     def due(self, t: float) -> tuple[list[HitRecord], list[Command]]:
         """The hits that came by ``t`` (in arrival order) and the commands they bring due by

@@ -58,3 +58,22 @@ def test_stamps_never_go_back_across_polls_when_the_deltas_add_up_to_more_than_t
     assert [e.velocity for e in first + second] == [1, 2, 3, 4, 5, 6]
     assert max(stamps) <= now[0]  # never one from the future
     assert second[-1].t == pytest.approx(1.010)
+
+
+def test_listening_while_the_loop_waits_stamps_a_message_when_it_came() -> None:
+    """The first message of a run has no delta to stamp it by: a poll stamps it when it
+    polls. ``PortEvents.listen`` (the loop calls it every ``LISTEN_S`` while it waits)
+    polls soon after it came, and the frame hands it over with that stamp."""
+    from rhycap_live.run.source import PortEvents
+
+    now = [1.001]
+    p, queue = port(now)
+    events = PortEvents([p])
+    queue.queued = [kick(1, 0.0)]  # came at 1.000
+    events.listen()  # 1 ms later, in the wait
+    now[0] = 1.0167  # the frame's poll
+    (got,) = events(1.0167)
+    assert got.t == pytest.approx(1.001)
+    unheard = PortEvents([port(now)[0]])
+    unheard.ports[0]._midi.queued = [kick(2, 0.0)]  # type: ignore[attr-defined]
+    assert unheard(1.0167)[0].t == pytest.approx(1.0167)  # stamped only at the frame
