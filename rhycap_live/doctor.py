@@ -31,7 +31,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from .live.jack_server import DUMMY_DRIVER
+from .live.jack_server import DUMMY_DRIVER, SERVER_OPTIONS
 
 OK, WARN, MISSING = "ok", "warn", "missing"
 #: Seconds a probe may take before it counts as hung.
@@ -42,7 +42,7 @@ GRACE = 0.5
 MARK = "rhycap-doctor-probe "
 #: What the show's shaders need (``#version 330 core``).
 GL_NEEDED = (3, 3)
-JACK_START = "jackd -n {name} " + " ".join(DUMMY_DRIVER) + " &"
+JACK_START = " ".join(("jackd", *SERVER_OPTIONS, "-n {name}", *DUMMY_DRIVER)) + " &"
 
 Answer = dict[str, Any]
 

@@ -33,6 +33,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+#: The server options of the servers we start: synchronous mode. In jackd2's default
+#: (asynchronous) mode a client that has not finished a cycle in time loses that cycle's MIDI
+#: ("ProcessGraphAsyncMaster: Process error" in the log); on a loaded 2-CPU machine under the
+#: dummy driver that was 2 to 13 of every 600 notes sent at 100 a second, with ``-S`` none.
+SERVER_OPTIONS = ("-S",)
 #: The driver options of the servers we start: the dummy driver, 48 kHz, 64-frame periods.
 DUMMY_DRIVER = ("-d", "dummy", "-r", "48000", "-p", "64")
 
@@ -327,10 +332,10 @@ def dummy_server(
     jackd: str,
     name: str,
     log: IO[Any],
-    attempts: Sequence[Sequence[str]] = ((), ("-r",)),
+    attempts: Sequence[Sequence[str]] = (SERVER_OPTIONS, (*SERVER_OPTIONS, "-r")),
     timeout: float = 10.0,
 ) -> Iterator[subprocess.Popen[bytes]]:
-    """A running ``jackd -n NAME -d dummy -r 48000 -p 64`` (clients select it with
+    """A running ``jackd -S -n NAME -d dummy -r 48000 -p 64`` (clients select it with
     ``JACK_DEFAULT_SERVER=NAME``; one process can hold clients of one server only).
 
     Stale files of earlier servers of ours go first. Each of ``attempts`` (extra jackd options,

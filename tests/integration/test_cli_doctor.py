@@ -65,11 +65,12 @@ def test_doctor_with_no_jack_server_says_how_to_start_one(jack: dict[str, str]) 
     forced = doctor(env, "--midi-api", "jack")
     jack_line = line(run.stdout, "MIDI jack")
     assert jack_line.startswith(f'warn    MIDI jack        no JACK server "{name}" runs')
-    assert f"jackd -n {name} -d dummy -r 48000 -p 64 &" in jack_line
+    assert f"jackd -S -n {name} -d dummy -r 48000 -p 64 &" in jack_line
     # the fixture's server runs beside it (maybe others' too), so the doctor offers them
     running = jack_line.split("running here: ", 1)[1].split(";", 1)[0].split(", ")
     assert jack["JACK_DEFAULT_SERVER"] in running
-    assert f"fix: export JACK_DEFAULT_SERVER={running[0]}  (or start yours: jackd -n" in jack_line
+    fix = f"fix: export JACK_DEFAULT_SERVER={running[0]}  (or start yours: jackd -S -n"
+    assert fix in jack_line
     assert name not in [s.name for s in registered()] and server_files(name) == []
     # whether the show can run depends on another MIDI system: ALSA needs a sequencer, and
     # this machine (a container) has none, so nothing opens and the exit status is 1

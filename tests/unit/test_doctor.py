@@ -55,7 +55,7 @@ def test_no_midi_system_opens_is_missing_with_the_command_that_starts_jack() -> 
     assert lines["MIDI jack"].status == WARN
     assert lines["MIDI jack"].detail == 'no JACK server "default" runs'
     assert lines["MIDI ports"].status == MISSING
-    start = "jackd -n show -d dummy -r 48000 -p 64 & export JACK_DEFAULT_SERVER=show"
+    start = "jackd -S -n show -d dummy -r 48000 -p 64 & export JACK_DEFAULT_SERVER=show"
     assert lines["MIDI jack"].fix == lines["MIDI ports"].fix == start
     assert doctor.exit_status(checks) == 1
 
@@ -63,7 +63,7 @@ def test_no_midi_system_opens_is_missing_with_the_command_that_starts_jack() -> 
 def test_the_fix_starts_the_server_jack_default_server_names() -> None:
     machine = Machine(platform="linux", env={"JACK_DEFAULT_SERVER": "gig"}, jackd="/usr/bin/jackd")
     jack = by_name(doctor.midi_checks(midi(jack=NOT_RUNNING), machine))["MIDI jack"]
-    assert jack.fix == "jackd -n gig -d dummy -r 48000 -p 64 &"
+    assert jack.fix == "jackd -S -n gig -d dummy -r 48000 -p 64 &"
 
 
 def test_another_running_server_is_named_in_the_fix() -> None:
@@ -71,7 +71,8 @@ def test_another_running_server_is_named_in_the_fix() -> None:
     jack = by_name(doctor.midi_checks(midi(jack=NOT_RUNNING), machine))["MIDI jack"]
     assert "running here: show" in jack.detail
     assert jack.fix == (
-        "export JACK_DEFAULT_SERVER=show  (or start yours: jackd -n gig -d dummy -r 48000 -p 64 &)"
+        "export JACK_DEFAULT_SERVER=show  "
+        "(or start yours: jackd -S -n gig -d dummy -r 48000 -p 64 &)"
     )
     unset = Machine(platform="linux", env={}, jack_servers=("show",))
     fix = by_name(doctor.midi_checks(midi(jack=NOT_RUNNING), unset))["MIDI jack"].fix
@@ -84,7 +85,7 @@ def test_another_running_server_is_named_in_the_fix() -> None:
 def test_jackd_not_installed_is_installed_per_platform(platform: str, install: str) -> None:
     machine = Machine(platform=platform, env={}, jackd=None)
     jack = by_name(doctor.midi_checks(midi(jack=NOT_RUNNING), machine))["MIDI jack"]
-    assert jack.fix.startswith(f"{install}, then: jackd -n show")
+    assert jack.fix.startswith(f"{install}, then: jackd -S -n show")
 
 
 def test_alsa_opening_runs_the_show_without_jack() -> None:
@@ -98,7 +99,7 @@ def test_midi_api_asked_for_must_open() -> None:
     checks = doctor.midi_checks(answer, LINUX, wanted="jack")
     ports = by_name(checks)["MIDI ports"]
     assert ports.status == MISSING and "--midi-api jack does not open" in ports.detail
-    assert ports.fix.startswith("jackd -n show")
+    assert ports.fix.startswith("jackd -S -n show")
     unbuilt = by_name(doctor.midi_checks(answer, LINUX, wanted="coremidi"))["MIDI ports"]
     assert unbuilt.status == MISSING and "not built into python-rtmidi" in unbuilt.detail
 
@@ -106,7 +107,7 @@ def test_midi_api_asked_for_must_open() -> None:
 def test_a_hung_or_broken_rtmidi_is_missing() -> None:
     hung = doctor.midi_checks({"error": "no answer within 5 s", "hung": True}, LINUX)
     assert [c.status for c in hung] == [MISSING]
-    assert "hangs" in hung[0].detail and "jackd -n show" in hung[0].fix
+    assert "hangs" in hung[0].detail and "jackd -S -n show" in hung[0].fix
     broken = doctor.midi_checks({"error": "libjack.so.0: cannot open"}, LINUX)
     assert broken[0].status == MISSING and "libjack.so.0" in broken[0].detail
     assert broken[0].fix == "pip install --force-reinstall python-rtmidi"
