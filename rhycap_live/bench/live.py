@@ -73,7 +73,7 @@ from ..live.ports import PortError, PortInput, pick_api
 from ..run.clock import WallClock
 from ..run.loop import Run, RunSummary, run_frames
 from ..run.profile import Profile, StageTimes
-from ..run.source import PortEvents, Source, conductor_for
+from ..run.source import EventSource, PortEvents, Source, conductor_for
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .planner import PROCESSION, troupe_stage
 from .report import banner, bench_parser, machine, parse, spread_ms, verdict, write_json
@@ -119,7 +119,7 @@ MIDO_APIS = {
 }
 
 START_HINT = (
-    "start a JACK server (README, 'Play live'): jackd -n show -d dummy -r 48000 "
+    "start a JACK server (README, 'Play live'): jackd -S -n show -d dummy -r 48000 "
     "-p 64 &  and  export JACK_DEFAULT_SERVER=show"
 )
 
@@ -378,16 +378,17 @@ class _Probe:
         pass
 
 
-class _TimedEvents:
-    """The port's events, with the wall time (``time.monotonic()``) of each frame's poll."""
+class _TimedEvents(PortEvents):
+    """The ports' events as the show takes them (listening while it waits, too), with the
+    wall time (``time.monotonic()``) of each frame's poll."""
 
-    def __init__(self, events: PortEvents) -> None:
-        self.events = events
+    def __init__(self, ports: Sequence[EventSource]) -> None:
+        super().__init__(ports)
         self.polls: list[float] = []
 
     def __call__(self, t: float) -> list[MidiEvent]:
         self.polls.append(time.monotonic())
-        return self.events(t)
+        return super().__call__(t)
 
 
 def bench_latency(
@@ -414,7 +415,7 @@ def bench_latency(
         clock.start()  # the show starts now: the port stamps arrivals on this clock
         start = clock.origin
         sender.start(latency_targets(start, hits, np.random.default_rng(seed)), TAIL)
-        events = _TimedEvents(PortEvents([port]))
+        events = _TimedEvents([port])
         summary = RunSummary(profile=Profile())
         run = Run(director, Source(conductor, events), fps, None, [lambda: probe], clock)
         run.stop, run.summary = sender.finished, summary
@@ -462,6 +463,10 @@ def bench_latency(
         "schedule_ms": _stage_ms(stages["schedule"]),
         "advance_ms": _stage_ms(stages["advance"]),
         "frames_planned": int(planned.sum()),
+        "accents_ahead": director.accents_taken_ahead,
+        "accents_ahead_ms": _stage_ms(stages["accents ahead"])
+        if "accents ahead" in stages
+        else stats_ms([]),
         "frame_work_unplanned_ms": stats_ms((ready_at - poll_at)[~planned]),
         "send_to_stamp_ms": stats_ms(start + stamp - sent),
         "send_to_poll_ms": stats_ms(np.where(got, poll_at[np.maximum(polled, 0)] - sent, np.nan)),
@@ -723,6 +728,10 @@ def latency_lines(run: dict[str, Any]) -> list[str]:
         _stat_row("send -> RtMidi arrival stamp", run["send_to_stamp_ms"]),
         _stat_row("send -> poll (waits for the frame)", run["send_to_poll_ms"]),
         _stat_row("prepared ahead, while waiting (per frame)", run["prepare_ms"]),
+        _stat_row(
+            f"accents solved while waiting ({run['accents_ahead']} frames took them)",
+            run["accents_ahead_ms"],
+        ),
         _stat_row("frame work (poll..advance), per frame", run["frame_work_ms"]),
         _stat_row(
             f"  without the {run['frames_planned']} that replanned", run["frame_work_unplanned_ms"]

@@ -221,7 +221,9 @@ def live_rows(res: Mapping[str, Any]) -> list[Row]:
             f"send -> first frame ready where {run['effect']}: {run['shown']} of"
             f" {run['hits']} kicks ({when}); frame work after the poll p99"
             f" {_cell(run['frame_work_ms']['p99'])} ms, prepared ahead while waiting p99"
-            f" {_cell(run['prepare_ms']['p99'])} ms ({run['frames_planned']} frames replanned)"
+            f" {_cell(run['prepare_ms']['p99'])} ms ({run['frames_planned']} frames replanned);"
+            f" {run['accents_ahead']} frames took the accents of their hits as solved in the"
+            " wait before them (the loop polls the port every 2 ms while it waits)"
         )
         rows.append(Row(f"hit -> shown, {res['lions']} lions, {fps:g} fps", limit, shown, note))
         rows.append(

@@ -32,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import keypose as kp
+from .commands import AccentCommand
 
 Array = NDArray[np.float64]
 
@@ -168,6 +169,18 @@ class AccentState:
         self.kind[lion, slot] = kind
         self.amplitude[lion, slot] = min(max(amplitude, 0.0), 1.0)
         self.sign[lion, slot] = 1.0 if sign >= 0 else -1.0
+
+    def copy(self) -> AccentState:
+        """An independent copy (adding to it leaves this one as it was)."""
+        out = AccentState.__new__(AccentState)
+        out.lions = self.lions
+        out.start, out.decay, out.kind = self.start.copy(), self.decay.copy(), self.kind.copy()
+        out.amplitude, out.sign = self.amplitude.copy(), self.sign.copy()
+        return out
+
+    def add_command(self, cmd: AccentCommand) -> None:
+        """:meth:`add` of a hit's accent command."""
+        self.add(cmd.lion, cmd.t, cmd.kind, cmd.amplitude, cmd.decay, cmd.sign)
 
     def running(self, t: float) -> bool:
         """Whether any accent adds something at ``t`` seconds."""

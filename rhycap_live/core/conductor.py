@@ -288,17 +288,44 @@ class Conductor:
 
     def _accent(self, event: MidiEvent, b: Binding, lion: int, source: str) -> None:
         """The hit's accent, handed over with the next ``due`` at the hit's own time (not
-        its grid line): sized by the velocity, the lion's level and the pad's ``accent``,
-        shaped by the pad's kind; tips and shakes lean to alternate sides."""
+        its grid line); tips and shakes lean to alternate sides."""
         state = self.state[lion]
-        size = state.accent_level * b.accent * ac.velocity_gain(event.velocity)
+        cmd = self._accent_command(event, b, lion, state.accent_left, source)
+        if cmd is not None:
+            state.accent_left = not state.accent_left
+            self._ready.append(cmd)
+
+    def _accent_command(
+        self, event: MidiEvent, b: Binding, lion: int, left: bool, source: str
+    ) -> AccentCommand | None:
+        """The accent of a hit on pad ``b`` for ``lion`` (None when it has none): sized by
+        the velocity, the lion's level and the pad's ``accent``, shaped by the pad's kind,
+        leaning left when ``left``."""
+        size = self.state[lion].accent_level * b.accent * ac.velocity_gain(event.velocity)
         if size <= 0.0:
-            return
+            return None
         decay = ac.decay_seconds(sixteenth_seconds(self.grid.bpm(event.t)))
-        sign = 1.0 if state.accent_left else -1.0
-        state.accent_left = not state.accent_left
         kind = ac.kind_index(accent_kind(b))
-        self._ready.append(AccentCommand(event.t, lion, kind, size, decay, sign, source))
+        return AccentCommand(event.t, lion, kind, size, decay, 1.0 if left else -1.0, source)
+
+    def accents_coming(self, events: Sequence[MidiEvent]) -> list[AccentCommand]:
+        """The accents ``feed`` would hand over for ``events`` (polled, not fed yet), in the
+        order ``due`` would, leaving the conductor as it was: a guess for working the
+        accents ahead (``Director.accents_ahead``), right unless something fed before
+        them changes the grid or a lion's level."""
+        left = {lion: state.accent_left for lion, state in enumerate(self.state)}
+        out = []
+        for event in events:
+            binding = self.mapping.note(event) if event.type == "note_on" else None
+            lion = self.mapping.lion(event)
+            if binding is None or not 0 <= lion < self.lions:
+                continue
+            cmd = self._accent_command(event, binding, lion, left[lion], "midi")
+            if cmd is not None:
+                left[lion] = not left[lion]
+                out.append(cmd)
+        out.sort(key=lambda c: c.t)
+        return out
 
     def _tap(self, t: float) -> None:
         """A tap at ``t``: the free grid's tempo from the fourth tap of a count on, unless a

@@ -154,6 +154,17 @@ class _Prepared:
     actions: tuple[ActionRecord, ...]
 
 
+@dataclass(frozen=True)
+class _AccentsAhead:
+    """The prepared frame ``ready`` solved, in the wait before its time, with the accents
+    it was then expected to start (``Director.accents_ahead``): ``due`` in the order
+    ``advance`` would layer them on, and the ``poses`` that gives."""
+
+    ready: _Prepared
+    due: tuple[AccentCommand, ...]
+    poses: PoseBatch
+
+
 @dataclass
 class _Ahead:
     """The next instant's commands started ahead of their time on a fork of the director
@@ -252,10 +263,13 @@ class Director:
         self._seq = 0
         self._prepared: _Prepared | None = None
         self._ahead: _Ahead | None = None  # the next instant, started ahead (``work_ahead``)
+        self._accents_ahead: _AccentsAhead | None = None  # (``accents_ahead``)
         #: Instants started ahead (``work_ahead``) that their frame took over, and those a
         #: command for them (or before them) made the director start again at their time.
         self.taken_ahead = 0
         self.dropped_ahead = 0
+        #: Frames whose accents were solved ahead (``accents_ahead``) and taken as they were.
+        self.accents_taken_ahead = 0
         self.t = 0.0
         self.navigator = navigator
         self._finales = list(finales) if finales is not None else [None] * self.lions
@@ -342,15 +356,50 @@ class Director:
         ready = self._prepared
         assert ready is not None
         self._prepared = None
-        accented: set[int] = set()
+        guess, self._accents_ahead = self._accents_ahead, None
+        due: list[AccentCommand] = []
         while self._accents_due and self._accents_due[0][0] <= t + _DUE_EPS:
-            cmd = heapq.heappop(self._accents_due)[2]
-            self.accents.add(cmd.lion, cmd.t, cmd.kind, cmd.amplitude, cmd.decay, cmd.sign)
-            accented.add(cmd.lion)
-        poses = self._reaccented(t, ready, accented) if accented else ready.poses
+            due.append(heapq.heappop(self._accents_due)[2])
+        if not due:
+            poses = ready.poses
+        elif guess is not None and guess.ready is ready and guess.due == tuple(due):
+            for cmd in due:
+                self.accents.add_command(cmd)
+            poses = guess.poses
+            self.accents_taken_ahead += 1
+        else:
+            for cmd in due:
+                self.accents.add_command(cmd)
+            poses = self._reaccented(t, ready, self.accents, {c.lion for c in due})
         self.t = t
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(ready.lower[:, kp.FACING]), ready.actions, plans)
+
+    def accents_ahead(self, coming: Sequence[AccentCommand]) -> None:
+        """In the wait before the prepared frame's time: solve that frame with the accents
+        due by it, those scheduled and ``coming`` (the accents of the hits polled so far,
+        as the conductor will hand them over: in that order, none scheduled yet). When
+        ``advance`` then finds exactly these accents due, it takes these poses instead of
+        solving them in the frame: the same inputs through the same code, so the same
+        frame bit for bit; when it finds others (a hit came after this, or the guess was
+        wrong), it solves them as it would have. Each call replaces the last one's."""
+        ready = self._prepared
+        self._accents_ahead = None
+        if ready is None:
+            return
+        t = ready.t
+        due = sorted(e for e in self._accents_due if e[0] <= t + _DUE_EPS)
+        order = len(due) + self._seq  # ranks after every scheduled one, as schedule gives
+        due += sorted((c.t, order + i, c) for i, c in enumerate(coming) if c.t <= t + _DUE_EPS)
+        if not due:
+            return
+        due.sort(key=lambda e: (e[0], e[1]))
+        commands = tuple(c for _, _, c in due)
+        accents = self.accents.copy()
+        for cmd in commands:
+            accents.add_command(cmd)
+        poses = self._reaccented(t, ready, accents, {c.lion for c in commands})
+        self._accents_ahead = _AccentsAhead(ready, commands, poses)
 
     def work_ahead(self, more: Callable[[], bool], plans: PlanService | None = None) -> None:
         """Start the next instant's action and goal commands ahead of their time, part by
@@ -467,20 +516,25 @@ class Director:
         later action, stay as they were), and the faces in ``PoseBatch.face``."""
         if not self.accents.running(t):  # between hits, most frames: nothing to layer on
             return self.solver.solve(lower, upper)
-        return self.solver.solve(lower, *self._accent_inputs(t, upper))
+        return self.solver.solve(lower, *self._accent_inputs(t, upper, self.accents))
 
-    def _reaccented(self, t: float, ready: _Prepared, lions: set[int]) -> PoseBatch:
+    def _reaccented(
+        self, t: float, ready: _Prepared, accents: AccentState, lions: set[int]
+    ) -> PoseBatch:
         """The prepared poses with the dancers of ``lions`` (whose hits came after the
-        frame was prepared) solved again with their accents; the other rows stay."""
+        frame was prepared) solved again with ``accents``; the other rows stay."""
         rows = self._rows(np.array(sorted(lions)))
-        part = self.solver.solve(ready.lower, *self._accent_inputs(t, ready.upper), rows)
+        inputs = self._accent_inputs(t, ready.upper, accents)
+        part = self.solver.solve(ready.lower, *inputs, rows)
         return ready.poses.with_rows(rows, part)
 
-    def _accent_inputs(self, t: float, upper: Array) -> tuple[Array, Array, Array]:
-        """The solver's inputs for the accents running at ``t``: the upper key poses
+    def _accent_inputs(
+        self, t: float, upper: Array, accents: AccentState
+    ) -> tuple[Array, Array, Array]:
+        """The solver's inputs for ``accents`` running at ``t``: the upper key poses
         ``(N, UPPER)`` with the heads' accents added, the tails' bends ``(N,)`` and the
         faces ``(N, FACE)``."""
-        accent = self.accents.evaluate(t)
+        accent = accents.evaluate(t)
         heads = self._heads
         upper = upper.copy()
         upper[heads] = accented_upper(upper[heads], accent.upper)

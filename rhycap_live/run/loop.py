@@ -201,6 +201,15 @@ def run_frames(run: Run) -> RunSummary:
             if profile is not None:
                 profile.add("ahead", spent)
 
+        def accents_ahead(t: float) -> None:
+            nonlocal ahead_s
+            a0 = perf_counter()
+            director.accents_ahead(source.accents_coming(t))
+            spent = perf_counter() - a0
+            ahead_s += spent  # work for the frame, done in the wait before it
+            if profile is not None:
+                profile.add("accents ahead", spent)
+
         def prepare(k: int) -> float:
             """``Director.prepare`` of frame ``k`` (once); returns its seconds."""
             nonlocal prepared_k, prepared_s
@@ -268,9 +277,11 @@ def run_frames(run: Run) -> RunSummary:
                     prepare(k)  # what the frame's hits cannot change, in the wait before it
                     # and the next instant's steps and plans, in what is left
                     work_ahead(budget(AHEAD_BUDGET_S, partial(_left, clock, k / fps)))
+                    accents_ahead(k / fps)
                     while clock.now() < k / fps - LISTEN_S:  # stamp hits as they come
                         clock.wait(clock.now() + LISTEN_S)
-                        source.listen()
+                        if source.listen():  # and solve their accents before the frame
+                            accents_ahead(k / fps)
                 clock.wait(k / fps)
         summary.wall_seconds = clock.now() if clock.wall else None
     return summary

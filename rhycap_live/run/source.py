@@ -14,7 +14,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Protocol
 
-from ..core.commands import Command
+from ..core.commands import AccentCommand, Command
 from ..core.conductor import Conductor, HitRecord
 from ..core.director import Director
 from ..core.events import MidiEvent
@@ -90,22 +90,36 @@ class PortEvents:
         self.ports = list(ports)
         self._held: list[MidiEvent] = []  # polled, but for a later frame
 
-    def listen(self) -> None:
+    def listen(self) -> bool:
         """Poll every port now and keep what came for its frame: called while the loop
         waits, so a port stamps a message a millisecond or two after it arrived rather
         than at the next frame's poll (a port stamps the first message of a run, and any
-        whose RtMidi deltas add up to more than the time since, on the poll)."""
+        whose RtMidi deltas add up to more than the time since, on the poll). Whether
+        anything came."""
+        held = len(self._held)
         for port in self.ports:
             self._held += port.poll()
+        return len(self._held) > held
+
+    def coming(self, t: float) -> list[MidiEvent]:
+        """What the frame of ``t`` would hand over of the events polled so far (it may
+        poll more), leaving them held."""
+        return self._hand_over(sorted(self._held, key=lambda e: e.t), t)[0]
 
     def __call__(self, t: float) -> list[MidiEvent]:
         events = self._held
         for port in self.ports:
             events += port.poll()
         events.sort(key=lambda e: e.t)  # stable: a port's own order is kept
+        now, self._held = self._hand_over(events, t)
+        return now
+
+    @staticmethod
+    def _hand_over(events: list[MidiEvent], t: float) -> tuple[list[MidiEvent], list[MidiEvent]]:
+        """``events`` (in time order) split into those for the frame of ``t`` (stamped
+        ``t`` at the latest) and those held for a later one."""
         now = [e for e in events if e.t <= t + POLLED_LATE_S]
-        self._held = events[len(now) :]
-        return [e if e.t <= t else replace(e, t=t) for e in now]
+        return [e if e.t <= t else replace(e, t=t) for e in now], events[len(now) :]
 
 
 def conductor_for(
@@ -149,10 +163,18 @@ class Source:
             commands += self.cursor.due(self.conductor.grid, t)
         return commands
 
-    def listen(self) -> None:
-        """While the loop waits: let live ports stamp what arrives (``PortEvents.listen``)."""
-        if isinstance(self.events, PortEvents):
-            self.events.listen()
+    def listen(self) -> bool:
+        """While the loop waits: let live ports stamp what arrives (``PortEvents.listen``);
+        whether anything came."""
+        return isinstance(self.events, PortEvents) and self.events.listen()
+
+    def accents_coming(self, t: float) -> list[AccentCommand]:
+        """The accents the frame of ``t`` will hand over for the hits polled so far, as
+        far as they can be told before it (``Conductor.accents_coming``): for
+        ``Director.accents_ahead``."""
+        if not isinstance(self.events, PortEvents):
+            return []
+        return self.conductor.accents_coming(self.events.coming(t))
 
     def due(self, t: float) -> tuple[list[HitRecord], list[Command]]:
         """The hits that came by ``t`` (in arrival order) and the commands they bring due by

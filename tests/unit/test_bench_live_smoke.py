@@ -20,7 +20,7 @@ from rhycap_live.core.director import ActionRecord, Frame  # noqa: E402
 LATENCY_KEYS = {
     "fps", "hits", "received", "lost", "strays", "frames", "late_frames", "polled_late",
     "effect", "shown", "never_shown", "at_once", "frame_work_ms", "send_to_stamp_ms",
-    "send_to_poll_ms", "send_to_frame_ms", "send_to_shown_ms", "prepare_ms",
+    "send_to_poll_ms", "send_to_frame_ms", "send_to_shown_ms", "prepare_ms", "accents_ahead",
 }  # fmt: skip
 LOSS_KEYS = {"receiver", "main", "sent", "received", "lost", "strays", "busy_frames",
              "send_to_receipt_ms"}  # fmt: skip

@@ -60,7 +60,7 @@ def _stats(p50: float, p99: float, top: float) -> dict[str, Any]:
 def _run(fps: float, shown_p99: float) -> dict[str, Any]:
     return {
         "fps": fps, "hits": 10, "shown": 10, "at_once": 4, "effect": "its action starts",
-        "frames_planned": 3, "frame_work_ms": _stats(1.0, 2.0, 3.0),
+        "frames_planned": 3, "accents_ahead": 6, "frame_work_ms": _stats(1.0, 2.0, 3.0),
         "prepare_ms": _stats(2.0, 4.0, 5.0),
         "send_to_shown_ms": _stats(9.0, shown_p99, shown_p99 + 1),
         "send_to_frame_ms": _stats(8.0, 12.0, 13.0),
