@@ -280,7 +280,8 @@ def run_frames(run: Run) -> RunSummary:
                     accents_ahead(k / fps)
                     while clock.now() < k / fps - LISTEN_S:  # stamp hits as they come
                         clock.wait(clock.now() + LISTEN_S)
-                        if source.listen():  # and solve their accents before the frame
+                        # and solve their accents before the frame, while there is time
+                        if source.listen() and clock.now() < k / fps - AHEAD_MARGIN_S:
                             accents_ahead(k / fps)
                 clock.wait(k / fps)
         summary.wall_seconds = clock.now() if clock.wall else None
