@@ -58,6 +58,7 @@ from ..core.stage import Circle, GoalKey, LionSpec, Stage
 from ..formats.play import load_play
 from ..run.loop import AHEAD_BUDGET_S, budget
 from ..run.plan_worker import PlanWorker
+from ..run.pose_worker import PoseWorker
 from .engine import DEFAULT_FPS, WARMUP_FRAMES, plays_dir
 from .report import (
     banner,
@@ -660,12 +661,19 @@ def bench_director(
     kind = np.zeros(frames, dtype=np.int64)  # 0 nothing started, 1 actions, 2 (re)plans
     traced = 0
     worker = None
-    if ahead:  # as in a show that has run a while: the worker's fields are filled
+    poses = None
+    if ahead:  # as in a show that has run a while: the workers are ready
         worker = PlanWorker(inner, director.goals_coming())
         worker.wait_ready(WORKER_READY_S)
+        poses = PoseWorker(director.solver)
+        deadline = clock() + WORKER_READY_S
+        while not poses.poll_ready() and poses.failed is None and clock() < deadline:
+            time.sleep(0.01)
+        director.pose_service = poses if poses.ready else None
     paced = ahead if paced is None else paced
     if ahead:
         director.prepare(0.0)  # as the show does before it starts (``run.loop``)
+    prepared = 0.0  # the next frame's prepare, done in the wait before it
     start = clock()
     for k in range(frames):
         t = k / fps
@@ -673,15 +681,25 @@ def bench_director(
             time.sleep(max(0.0, start + t - clock()))
         t0 = clock()
         frame = director.advance(t)
-        if ahead:
+        times[k] = prepared + clock() - t0
+        if ahead:  # the wait after it, as the live loop spends it
             t1 = clock()
             director.work_ahead(budget(AHEAD_BUDGET_S), worker)
             ahead_times[k] = clock() - t1
-        times[k] = clock() - t0
+            t2 = clock()
+            if k + 1 < frames:
+                director.prepare((k + 1) / fps)
+            prepared = clock() - t2
+            director.await_poses(max(0.0, start + (k + 1) / fps - clock()))  # idle: not counted
+            times[k] += ahead_times[k]
         traced += len(frame.plans)
         kind[k] = 2 if frame.plans else (1 if frame.actions else 0)
     if worker is not None:
         worker.close()
+    poses_solved = 0 if poses is None else poses.answered
+    if poses is not None:
+        director.pose_service = None
+        poses.close()
     heads = director.places[0::2]
     travelled = np.hypot(*(heads - np.array([s.start[:2] for s in stage.lions])).T)
     ms = times * 1e3
@@ -710,6 +728,7 @@ def bench_director(
         "paced": paced,
         "ahead_ms": spread_ms(ahead_times * 1e3),
         "taken_ahead": director.taken_ahead,
+        "poses_from_worker": poses_solved,
         "fps": frames / total,
         "plans": counter.plans,
         "plans_failed": counter.failed,
@@ -871,6 +890,8 @@ def troupe_frame_work(
     return {
         "ahead_ms": r["ahead_ms"],
         "taken_ahead": r["taken_ahead"],
+        "poses_from_worker": r["poses_from_worker"],
+        "frames": r["frames"],
         "without_ahead": {"p50": bare["ms_median"], "p99": bare["ms_p99"], "max": bare["ms_max"]},
         "lions": lions,
         "p50_ms": r["ms_median"],

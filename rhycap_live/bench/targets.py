@@ -165,8 +165,10 @@ def planning_row(quick: bool) -> Row:
         f" {AHEAD_BUDGET_S * 1e3:g} ms: the next instant's steps and plans, taken over by its"
         f" frame {r['taken_ahead']} times; work ahead alone {spread_text(ahead)}),"
         f" {seconds:g} s of the procession with moving goals; replans"
-        f" {100 * r['plan_share']:.0f}% of the frame time. The same frames without working"
-        f" ahead (paced the same): {spread_text(bare)}"
+        f" {100 * r['plan_share']:.0f}% of the frame time; the poses of"
+        f" {r['poses_from_worker']} of {r['frames']} frames solved by the pose process while"
+        " the loop waited (the others in the frame). The same frames without working"
+        f" ahead and without the processes (paced the same): {spread_text(bare)}"
     )
     return Row(what, limits, measured, note)
 

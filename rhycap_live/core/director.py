@@ -39,7 +39,14 @@ from .action_graph import GESTURE_GRAPH, STANCE_GRAPH, Node
 from .body import Body, adult
 from .commands import AccentCommand, ActionCommand, Command, GoalCommand
 from .navigation import DEFAULT_FINALE, Navigator, PlanKey, PlanRecord, PlanService
-from .pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseBatch, PoseSolver
+from .pose_solver import (
+    HEAD_POSTURE,
+    TAIL_POSTURE,
+    PoseBatch,
+    PoseService,
+    PoseSolver,
+    SolveInputs,
+)
 from .posers import (
     GESTURE_POSERS,
     STANCE_POSERS,
@@ -141,17 +148,34 @@ class LionStart:
     heading: float = 0.0
 
 
-@dataclass(frozen=True)
+@dataclass
 class _Prepared:
     """The first part of a frame (``Director.prepare``): its time, the sampled key poses
-    ``lower (N, LOWER)`` and ``upper (N, UPPER)``, the poses solved with the accents running
-    then, and the actions it started."""
+    ``lower (N, LOWER)`` and ``upper (N, UPPER)``, the actions it started, and the poses
+    solved with the accents running then (:attr:`poses`: by the solver, or by a pose
+    service, whose answer is waited for when the poses are first wanted)."""
 
     t: float
     lower: Array
     upper: Array
-    poses: PoseBatch
     actions: tuple[ActionRecord, ...]
+    solver: PoseSolver
+    inputs: SolveInputs
+    pending: Callable[[float], PoseBatch | None] | None = None
+    _poses: PoseBatch | None = None
+
+    @property
+    def poses(self) -> PoseBatch:
+        """The poses: the service's answer if it has come, else solved here."""
+        return self.solved()
+
+    def solved(self) -> PoseBatch:
+        """:attr:`poses`, made now if they were not."""
+        if self._poses is None:
+            got = self.pending(0.0) if self.pending is not None else None
+            self._poses = got if got is not None else self.solver.solve(*self.inputs)
+            self.pending = None
+        return self._poses
 
 
 @dataclass(frozen=True)
@@ -264,6 +288,8 @@ class Director:
         self._prepared: _Prepared | None = None
         self._ahead: _Ahead | None = None  # the next instant, started ahead (``work_ahead``)
         self._accents_ahead: _AccentsAhead | None = None  # (``accents_ahead``)
+        #: Where ``prepare`` has its poses solved (None: by :attr:`solver`, here).
+        self.pose_service: PoseService | None = None
         #: Instants started ahead (``work_ahead``) that their frame took over, and those a
         #: command for them (or before them) made the director start again at their time.
         self.taken_ahead = 0
@@ -346,8 +372,12 @@ class Director:
             records.extend(_finish(self._instant(*self._pop_instant())))
         lower = self._lower.sample(t)
         upper = self._upper.sample(t)
-        poses = self._accented_poses(t, lower, upper)
-        self._prepared = _Prepared(t, lower, upper, poses, tuple(records))
+        inputs = self._solve_inputs(t, lower, upper)
+        pending = None if self.pose_service is None else self.pose_service.ask(inputs)
+        ready = _Prepared(t, lower, upper, tuple(records), self.solver, inputs, pending)
+        if pending is None:
+            ready.solved()  # now, in the wait before the frame
+        self._prepared = ready
 
     def advance(self, t: float) -> Frame:
         """The troupe's frame at ``t`` seconds: ``prepare(t)`` (unless done), then the
@@ -375,14 +405,25 @@ class Director:
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(ready.lower[:, kp.FACING]), ready.actions, plans)
 
-    def accents_ahead(self, coming: Sequence[AccentCommand]) -> None:
+    def await_poses(self, wait: float) -> None:
+        """Take the prepared frame's poses from the pose service if its answer comes within
+        ``wait`` seconds (else it may come later; without it ``advance`` solves them)."""
+        ready = self._prepared
+        if ready is not None and ready.pending is not None:
+            got = ready.pending(wait)
+            if got is not None:
+                ready._poses, ready.pending = got, None
+
+    def accents_ahead(self, coming: Sequence[AccentCommand], wait: float = 0.0) -> None:
         """In the wait before the prepared frame's time: solve that frame with the accents
         due by it, those scheduled and ``coming`` (the accents of the hits polled so far,
         as the conductor will hand them over: in that order, none scheduled yet). When
         ``advance`` then finds exactly these accents due, it takes these poses instead of
         solving them in the frame: the same inputs through the same code, so the same
         frame bit for bit; when it finds others (a hit came after this, or the guess was
-        wrong), it solves them as it would have. Each call replaces the last one's."""
+        wrong), it solves them as it would have. Each call replaces the last one's. The
+        prepared poses are waited for up to ``wait`` seconds when a pose service has
+        them (the loop gives what is left of its wait)."""
         ready = self._prepared
         self._accents_ahead = None
         if ready is None:
@@ -398,6 +439,7 @@ class Director:
         accents = self.accents.copy()
         for cmd in commands:
             accents.add_command(cmd)
+        self.await_poses(wait)
         poses = self._reaccented(t, ready, accents, {c.lion for c in commands})
         self._accents_ahead = _AccentsAhead(ready, commands, poses)
 
@@ -510,13 +552,14 @@ class Director:
         records: list[ActionRecord] = yield from self._start(t, batch)
         return records
 
-    def _accented_poses(self, t: float, lower: Array, upper: Array) -> PoseBatch:
-        """The troupe's poses at ``t`` with the running accents layered on: the head
-        dancers' upper key poses and the tail dancers' chests (the timelines, and so every
-        later action, stay as they were), and the faces in ``PoseBatch.face``."""
+    def _solve_inputs(self, t: float, lower: Array, upper: Array) -> SolveInputs:
+        """What the solver takes for the troupe's poses at ``t`` with the running accents
+        layered on: the head dancers' upper key poses and the tail dancers' chests (the
+        timelines, and so every later action, stay as they were), and the faces in
+        ``PoseBatch.face``."""
         if not self.accents.running(t):  # between hits, most frames: nothing to layer on
-            return self.solver.solve(lower, upper)
-        return self.solver.solve(lower, *self._accent_inputs(t, upper, self.accents))
+            return lower, upper, None, None
+        return (lower, *self._accent_inputs(t, upper, self.accents))
 
     def _reaccented(
         self, t: float, ready: _Prepared, accents: AccentState, lions: set[int]

@@ -13,7 +13,9 @@ holds the head dancer's belt.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -168,6 +170,21 @@ class _Rows:
         )
 
 
+#: What :meth:`PoseSolver.solve` takes for the whole troupe: ``lower``, ``upper``,
+#: ``bend`` and ``face`` (None, None without accents running).
+SolveInputs = tuple[Array, Array, Array | None, Array | None]
+
+
+class PoseService(Protocol):
+    """Solves poses elsewhere (a second process: ``run.pose_worker``) with a solver built as
+    this troupe's, so the same inputs give the same poses bit for bit."""
+
+    def ask(self, inputs: SolveInputs) -> Callable[[float], PoseBatch | None]:
+        """Start solving ``inputs``; returns what takes the poses, waiting up to so many
+        seconds for them (None when they have not come: the caller solves them itself)."""
+        ...
+
+
 class PoseSolver:
     """Solves the poses of a fixed troupe of dancers (constant arrays built once).
 
@@ -188,6 +205,8 @@ class PoseSolver:
         hold_distance: float = 0.78,
     ) -> None:
         self.body = body
+        self.postures = list(postures)
+        self.leader_rows = list(leaders)
         self.n = len(postures)
         self.chains = limb_chains(body, self.n)
         self.pelvis_pitch = np.array([p.pelvis_pitch for p in postures])

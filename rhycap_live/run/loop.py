@@ -32,6 +32,7 @@ from ..core.director import Director, Frame
 from ..core.planner import Planner
 from .clock import Clock, FileClock
 from .plan_worker import PlanWorker
+from .pose_worker import PoseWorker
 from .profile import Profile
 from .sinks import Display, Sink, SinkFactory
 from .source import Source
@@ -72,6 +73,8 @@ class RunSummary:
     wall_seconds: float | None = None
     #: How many times the display drew (0 without one).
     draws: int = 0
+    #: On the wall clock: the frames whose poses the pose worker solved.
+    worker_poses: int = 0
 
     def add(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         """Count one frame and the hits before it."""
@@ -142,6 +145,9 @@ class Run:
             Working ahead or not gives the same frames, bit for bit.
         plan_worker: when working ahead on a stage, make the plans ahead in a second
             process (``run.plan_worker``) rather than in the show's.
+        pose_worker: on the wall clock, have each frame's poses solved in a second process
+            (``run.pose_worker``), asked in the wait before the frame, rather than in the
+            show's. Either gives the same frames, bit for bit.
     """
 
     director: Director
@@ -154,6 +160,7 @@ class Run:
     summary: RunSummary = field(default_factory=RunSummary)
     ahead: Callable[[], Callable[[], bool]] | None = None
     plan_worker: bool = True
+    pose_worker: bool = True
 
 
 def _name(sink: Sink) -> str:
@@ -187,14 +194,23 @@ def run_frames(run: Run) -> RunSummary:
             if nav is not None and isinstance(nav.planner, Planner):
                 worker = PlanWorker(nav.planner, director.goals_coming())
                 stack.callback(worker.close)
+        poses = PoseWorker(director.solver) if run.pose_worker and clock.wall else None
+        if poses is not None:
+            stack.callback(poses.close)
+            stack.callback(setattr, director, "pose_service", None)
+            stack.callback(lambda: setattr(summary, "worker_poses", pose_worker.answered))
+            pose_worker = poses
+
+        def tell(message: str) -> None:
+            summary.messages.append(message)
+            source.conductor.messages.append(message)  # on the screen too
 
         def work_ahead(more: Callable[[], bool]) -> None:
             nonlocal ahead_s, worker
             a0 = perf_counter()
             director.work_ahead(more, worker)
             if worker is not None and worker.failed is not None:
-                summary.messages.append(worker.failed)
-                source.conductor.messages.append(worker.failed)  # on the screen too
+                tell(worker.failed)
                 worker = None
             spent = perf_counter() - a0
             ahead_s += spent
@@ -204,11 +220,22 @@ def run_frames(run: Run) -> RunSummary:
         def accents_ahead(t: float) -> None:
             nonlocal ahead_s
             a0 = perf_counter()
-            director.accents_ahead(source.accents_coming(t))
+            director.accents_ahead(source.accents_coming(t), max(0.0, _left(clock, t)))
             spent = perf_counter() - a0
             ahead_s += spent  # work for the frame, done in the wait before it
             if profile is not None:
                 profile.add("accents ahead", spent)
+
+        def check_poses() -> None:
+            """Give the director the pose worker once it is ready; tell when it fails."""
+            nonlocal poses
+            if poses is None:
+                return
+            if poses.failed is not None:
+                tell(poses.failed)
+                director.pose_service, poses = None, None
+            elif director.pose_service is None and poses.poll_ready():
+                director.pose_service = poses
 
         def prepare(k: int) -> float:
             """``Director.prepare`` of frame ``k`` (once); returns its seconds."""
@@ -234,6 +261,7 @@ def run_frames(run: Run) -> RunSummary:
             t2 = perf_counter()
             frame = director.advance(t)
             t3 = perf_counter()
+            check_poses()
             if profile is None:
                 for sink in sinks:
                     sink.observe(frame, hits)
@@ -280,6 +308,7 @@ def run_frames(run: Run) -> RunSummary:
                     accents_ahead(k / fps)
                     while clock.now() < k / fps - LISTEN_S:  # stamp hits as they come
                         clock.wait(clock.now() + LISTEN_S)
+                        director.await_poses(0.0)  # the pose process's answer, once it came
                         # and solve their accents before the frame, while there is time
                         if source.listen() and clock.now() < k / fps - AHEAD_MARGIN_S:
                             accents_ahead(k / fps)

@@ -13,16 +13,13 @@ reported once and the show plans in its own process; it never stops the show.
 
 from __future__ import annotations
 
-import contextlib
-import signal
-import socket
-import subprocess
 import sys
 from collections.abc import Sequence
 from multiprocessing.connection import Connection
 
 from ..core.navigation import PlanKey, PlanLike
 from ..core.planner import Planner
+from .worker_process import WorkerProcess, serve_main
 
 
 def _serve(conn: Connection) -> None:
@@ -55,36 +52,14 @@ class PlanWorker:
     """
 
     def __init__(self, planner: Planner, goals: Sequence[tuple[float, float]] = ()) -> None:
-        ours, theirs = socket.socketpair()
         self._asked: set[PlanKey] = set()
-        self.failed: str | None = None
         self.ready = False
-        self._process: subprocess.Popen[bytes] | None = None
-        try:
-            self._process = subprocess.Popen(
-                [sys.executable, "-m", __name__, str(theirs.fileno())],
-                pass_fds=[theirs.fileno()],
-                stdin=subprocess.DEVNULL,
-                stdout=subprocess.DEVNULL,
-                stderr=subprocess.DEVNULL,  # its failure is told by the show, not a traceback
-            )
-        except OSError as err:
-            self.failed = f"the planning process did not start ({err}); planning in the show"
-        finally:
-            theirs.close()
-        self._conn = Connection(ours.detach())
-        if self._process is not None:
-            args = (
-                planner.stage,
-                planner.radius,
-                planner.smoothing,
-                planner.cache_bytes,
-                list(goals),
-            )
-            try:
-                self._conn.send(args)
-            except OSError as err:
-                self._fail(err)
+        setup = (planner.stage, planner.radius, planner.smoothing, planner.cache_bytes, list(goals))
+        self._worker = WorkerProcess(__name__, setup)
+        self._conn = self._worker.conn
+        self.failed: str | None = None
+        if self._worker.failed is not None:
+            self.failed = f"the planning process {self._worker.failed}; planning in the show"
 
     def ask(self, keys: Sequence[PlanKey]) -> None:
         """Send the keys not asked yet."""
@@ -130,26 +105,12 @@ class PlanWorker:
 
     def close(self) -> None:
         """Stop the worker (at once if it does not stop within a second)."""
-        with contextlib.suppress(OSError, ValueError):
-            self._conn.send(None)
-        self._conn.close()
-        if self._process is not None:
-            try:
-                self._process.wait(timeout=1.0)
-            except subprocess.TimeoutExpired:
-                self._process.kill()
-                self._process.wait()
+        self._worker.close()
 
 
 def main(fd: int) -> int:
-    """The worker's entry point: serve on the socket ``fd``. Ctrl-C in the show's terminal
-    reaches the whole process group; the show stops the worker through the pipe."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        _serve(Connection(fd))
-    except Exception:  # the show sees the pipe close and tells it
-        return 1
-    return 0
+    """The worker's entry point: serve on the socket ``fd``."""
+    return serve_main(_serve, fd)
 
 
 if __name__ == "__main__":

@@ -105,7 +105,7 @@ def test_the_live_loop_solves_accents_in_the_wait_and_the_trace_bytes_stay(
     ahead = tmp_path / "ahead.jsonl"
     live_run(RunOptions(seconds=4.0, trace=ahead))
     assert taken[0] >= 6  # most of the 12 hits came in a wait
-    monkeypatch.setattr(Director, "accents_ahead", lambda self, coming: None)
+    monkeypatch.setattr(Director, "accents_ahead", lambda self, coming, wait=0.0: None)
     plain = tmp_path / "plain.jsonl"
     live_run(RunOptions(seconds=4.0, trace=plain))
     assert taken[0] == 0

@@ -35,7 +35,7 @@ DIRECTOR_KEYS = {
     "ms_median", "ms_p95", "ms_p99", "ms_max", "ms_mean", "fps", "plans", "plans_failed",
     "plans_traced", "plan_ms_total", "plan_share", "arrived", "travelled_m_mean", "wall_s",
     "frame_pass", "goal_keys", "ms_max_by_kind", "fields_setup", "fields_in_frames",
-    "plans_ahead_used", "ahead", "paced", "ahead_ms", "taken_ahead",
+    "plans_ahead_used", "ahead", "paced", "ahead_ms", "taken_ahead", "poses_from_worker",
 }  # fmt: skip
 
 
@@ -92,6 +92,8 @@ def test_bench_director_small_troupe() -> None:
     assert res["ms_max_by_kind"]["plans"] is not None
     # the frames took over instants started ahead, in the wait after the frame before
     assert res["ahead"] and res["taken_ahead"] > 0 and res["ahead_ms"]["n"] == res["frames"]
+    # and the pose process solved the frames' poses while the loop waited
+    assert 0 < res["poses_from_worker"] <= res["frames"]
     lines = frame_lines([res])
     assert "frame work, 2 lions" in lines[0] and "(target is for 32 lions)" in lines[0]
 

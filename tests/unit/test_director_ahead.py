@@ -146,13 +146,13 @@ def test_the_loop_works_ahead_on_the_wall_clock_and_the_trace_bytes_stay(
 ) -> None:
     """A play on the troupe stage run by ``run_frames``: on file time, on file time working
     ahead two parts a frame, and on a (stepped) wall clock, which works ahead in every
-    wait: the same trace, byte for byte."""
+    wait and has the poses solved in a second process: the same trace, byte for byte."""
 
     def trace(name: str, clock: WallClock | None, ahead: int | None) -> bytes:
         director = troupe()
         conductor = conductor_for(director, Mapping("keyboard"), 112.0, "play")
         path = tmp_path / f"{name}.jsonl"
-        run_frames(
+        summary = run_frames(
             Run(
                 director,
                 Source(conductor),
@@ -164,6 +164,8 @@ def test_the_loop_works_ahead_on_the_wall_clock_and_the_trace_bytes_stay(
             )
         )
         assert (director.taken_ahead > 0) == (clock is not None or ahead is not None)
+        # on the wall clock a second process solves the poses once it has started
+        assert (summary.worker_poses > 0) == (clock is not None), summary.worker_poses
         return path.read_bytes()
 
     time = ManualTime()

@@ -53,9 +53,9 @@ def test_the_worker_plans_what_this_process_plans_bit_for_bit() -> None:
 def test_a_worker_that_dies_is_reported_and_asks_go_nowhere() -> None:
     stage = troupe_stage(2, width=6.0, depth=12.0, discs=2, capacity=2, goal_keys=(1.0,))
     worker = PlanWorker(Planner(stage, R))
-    assert worker._process is not None
-    worker._process.kill()
-    worker._process.wait()
+    assert worker._worker.process is not None
+    worker._worker.process.kill()
+    worker._worker.process.wait()
     for _ in range(50):
         worker.ask([(0, (0.0, 0.0), (1.0, 1.0))])
         worker.answers()
@@ -77,11 +77,11 @@ def test_ctrl_c_in_the_shows_terminal_leaves_the_worker_to_the_show() -> None:
     worker = PlanWorker(Planner(stage, R), [spec.goal])
     try:
         assert worker.wait_ready(60.0)
-        assert worker._process is not None
-        worker._process.send_signal(signal.SIGINT)
+        assert worker._worker.process is not None
+        worker._worker.process.send_signal(signal.SIGINT)
         key: PlanKey = (0, spec.start[:2], spec.goal)
         worker.ask([key])
         assert [k for k, _ in collect(worker, 1)] == [key]
     finally:
         worker.close()
-    assert worker.failed is None and worker._process.returncode == 0
+    assert worker.failed is None and worker._worker.process.returncode == 0
