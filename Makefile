@@ -23,7 +23,7 @@ demo: demo-system $(STAMP)
 # only; the tests also need a JACK server, Node.js with npm, the X11/GL libraries bpy loads and
 # Xvfb (the real window on an X server).
 DEMO_PARTS := gl fonts
-TEST_PARTS := jack gl fonts node blender xvfb
+TEST_PARTS := jack gl fonts node osc blender xvfb
 # The glTF validator (npm), installed into the checkout.
 VALIDATOR := .cache/node/node_modules/gltf-validator
 # Blender as a Python module (bpy, for the Blender import test) in its own virtual

@@ -31,7 +31,8 @@ from .formats import bundled, trace
 from .formats.errors import UserInputError
 from .formats.play import load_play
 from .formats.smf import Recording
-from .run.clock import Clock
+from .osc.out import DEFAULT_RATE, OscOut, Target, run_unix_time
+from .run.clock import Clock, FileClock
 from .run.loop import Run, RunSummary, run_frames
 from .run.profile import Profile
 from .run.sinks import SinkFactory, TraceSink, export_sinks
@@ -55,6 +56,9 @@ class RunOptions:
     until_closed: bool = False
     #: ``--profile``: time each stage of the frame loop and report it at the end.
     profile: bool = False
+    #: ``--osc-out`` targets (``osc.out.Target``), and ``--osc-rate``: places a second.
+    osc_out: tuple[Target, ...] = ()
+    osc_rate: float = DEFAULT_RATE
 
 
 def load_plays(paths: list[Path]) -> list[Play]:
@@ -181,6 +185,10 @@ def assemble(
             header["stage"] = trace.stage_header(stage, director.body.radius)
         made.append(lambda: TraceSink(path, options.fps, director, header))
     made += export_sinks(options.exports, director, options.fps, summary.glb, summary.bvh)
+    if options.osc_out:
+        targets, rate, conductor = options.osc_out, options.osc_rate, source.conductor
+        clock = show.clock or FileClock()
+        made.append(lambda: OscOut(targets, conductor, run_unix_time(clock), rate))
     return Run(director, source, options.fps, seconds, made, show.clock, summary=summary)
 
 

@@ -32,6 +32,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{PROG}: error: {message} (see {self.prog} --help)\n")
 
 
+def _osc_target(text: str):  # type: ignore[no-untyped-def]
+    """``--osc-out HOST:PORT`` (argparse's error names it on bad text, exit 2)."""
+    from .formats.errors import UserInputError
+    from .osc.out import parse_target
+
+    try:
+        return parse_target(text)
+    except UserInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
 def _number(name: str, low: float, high: float, low_open: bool = False):  # type: ignore[no-untyped-def]
     def parse(text: str) -> float:
         try:
@@ -143,6 +154,22 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         help="stop after S seconds (default: the end of the last play)",
     )
     p.add_argument("--trace", type=Path, metavar="FILE.jsonl", help="write the motion trace")
+    p.add_argument(
+        "--osc-out",
+        type=_osc_target,
+        action="append",
+        default=[],
+        metavar="HOST:PORT",
+        help="send hits, actions, beats, bars, tempo and the lions' places as OSC over UDP "
+        "(docs/osc.md); repeatable",
+    )
+    p.add_argument(
+        "--osc-rate",
+        type=_number("--osc-rate", 0, 1000, True),
+        default=30.0,
+        metavar="HZ",
+        help="the lions' places sent this many times a second (default 30)",
+    )
     p.add_argument(
         "--profile",
         action="store_true",
@@ -356,6 +383,8 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         goal=args.goal,
         until_closed=ViewRequest.of(args).window,
         profile=args.profile,
+        osc_out=tuple(args.osc_out),
+        osc_rate=args.osc_rate,
     )
 
 
