@@ -175,8 +175,14 @@ def assemble(
     director = show.director
     summary = RunSummary(trace=options.trace, profile=Profile() if options.profile else None)
     made: list[SinkFactory] = []
+    opened: list[Any] = []  # the view, once the loop has opened it (its clock, the window's)
     if view is not None:
-        made.append(lambda: view(show))
+
+        def open_view() -> Any:
+            opened.append(view(show))
+            return opened[-1]
+
+        made.append(open_view)
     made += sinks
     if options.trace is not None:
         path = options.trace
@@ -187,8 +193,15 @@ def assemble(
     made += export_sinks(options.exports, director, options.fps, summary.glb, summary.bvh)
     if options.osc_out:
         targets, rate, conductor = options.osc_out, options.osc_rate, source.conductor
-        clock = show.clock or FileClock()
-        made.append(lambda: OscOut(targets, conductor, run_unix_time(clock), rate))
+
+        def osc_out() -> OscOut:
+            """On the run's clock: live's, else the window's (opened before it), else
+            file time."""
+            view_clock = getattr(opened[0], "clock", None) if opened else None
+            clock = show.clock or view_clock or FileClock()
+            return OscOut(targets, conductor, run_unix_time(clock), rate)
+
+        made.append(osc_out)
     return Run(director, source, options.fps, seconds, made, show.clock, summary=summary)
 
 

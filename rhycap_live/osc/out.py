@@ -192,7 +192,7 @@ def _heading(fx: float, fz: float) -> float:
     return math.atan2(fx, fz)
 
 
-def run_unix_time(clock: Clock) -> Callable[[float], float]:
+def run_unix_time(clock: Clock | object) -> Callable[[float], float]:
     """Run time -> Unix time on ``clock``: on the wall clock from its origin (run time 0);
     on file time from the moment the first frame is sent (so a replay's bundles keep the
     file's spacing)."""

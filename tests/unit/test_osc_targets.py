@@ -25,3 +25,33 @@ def test_actions_are_named_by_their_form() -> None:
     assert action_name("stance", "3134") == "cat stance"
     assert action_name("gesture", "1124") == "aim"
     assert action_name("stance", "") == ""
+
+
+def test_osc_out_tags_on_the_windows_clock_when_the_run_has_none() -> None:
+    """A windowed ``play`` has no clock of its own: the window brings one, started with the
+    first frame, and the OSC bundles are tagged on it (opened after it)."""
+    import time
+
+    from rhycap_live.app import SHOW_FLOOR, RunOptions, Show, assemble
+    from rhycap_live.core.director import Director, default_starts
+    from rhycap_live.core.mapping import Mapping
+    from rhycap_live.osc.out import OscOut
+    from rhycap_live.run.clock import WallClock
+    from rhycap_live.run.source import Source, conductor_for
+
+    director = Director(default_starts(1))
+    conductor = conductor_for(director, Mapping("keyboard"), 100.0, "play")
+    show = Show(director, SHOW_FLOOR, conductor)
+    window_clock = WallClock()
+
+    class Window:
+        clock = window_clock
+
+    options = RunOptions(osc_out=(Target("127.0.0.1", 9),))
+    run = assemble(show, Source(conductor), options, {}, lambda _: Window(), seconds=1.0)
+    opened = [make() for make in run.sinks]
+    osc = next(s for s in opened if isinstance(s, OscOut))
+    window_clock.start()
+    time.sleep(0.05)
+    assert osc.unix_time(0.0) == pytest.approx(time.time() - 0.05, abs=0.01)
+    osc.close(False)
