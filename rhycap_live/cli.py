@@ -174,7 +174,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         "--profile",
         action="store_true",
         help="at the end, print where a frame's time went: each stage of the frame loop "
-        "(prepare, poll/feed, schedule, advance, each output, draw), p50/p99/max in ms",
+        "(prepare, poll/feed, schedule, advance, each output, work ahead, accents ahead, "
+        "draw), p50/p99/max in ms",
     )
     p.add_argument(
         "--export",

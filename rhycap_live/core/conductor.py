@@ -172,7 +172,7 @@ class Conductor:
         """A new free-grid tempo from ``t`` (the ``+``/``-`` keys, a tap); ignored, with a
         message the first time, while a tempo map holds the grid."""
         if self.tempo_map:
-            self._tell(f"tempo change ignored: {self._map_holds}")
+            self.tell(f"tempo change ignored: {self._map_holds}")
             return
         self.free.set_tempo(t, bpm)
         self.tempo_source = source
@@ -187,7 +187,7 @@ class Conductor:
         self.tempo_source = source
         self._map_holds = f"the {source}'s tempo map sets the grid"
 
-    def _tell(self, message: str) -> None:
+    def tell(self, message: str) -> None:
         """Add ``message`` to ``messages`` unless it was told already."""
         if message not in self._told:
             self._told.add(message)
@@ -331,7 +331,7 @@ class Conductor:
         """A tap at ``t``: the free grid's tempo from the fourth tap of a count on, unless a
         tempo map (said once) or a running clock holds the grid."""
         if self.tempo_map:
-            self._tell(f"tap tempo ignored: {self._map_holds}")
+            self.tell(f"tap tempo ignored: {self._map_holds}")
             return
         bpm = self.taps.tap(t)
         if bpm is not None and not self.clock.running:

@@ -169,12 +169,19 @@ class _Prepared:
         """The poses: the service's answer if it has come, else solved here."""
         return self.solved()
 
+    def receive(self, wait: float) -> None:
+        """Take the service's answer if it comes within ``wait`` seconds (else it may come
+        later)."""
+        if self.pending is not None:
+            got = self.pending(wait)
+            if got is not None:
+                self._poses, self.pending = got, None
+
     def solved(self) -> PoseBatch:
-        """:attr:`poses`, made now if they were not."""
+        """:attr:`poses`: the service's answer if it has come, else solved here, now."""
+        self.receive(0.0)
         if self._poses is None:
-            got = self.pending(0.0) if self.pending is not None else None
-            self._poses = got if got is not None else self.solver.solve(*self.inputs)
-            self.pending = None
+            self._poses, self.pending = self.solver.solve(*self.inputs), None
         return self._poses
 
 
@@ -408,11 +415,8 @@ class Director:
     def await_poses(self, wait: float) -> None:
         """Take the prepared frame's poses from the pose service if its answer comes within
         ``wait`` seconds (else it may come later; without it ``advance`` solves them)."""
-        ready = self._prepared
-        if ready is not None and ready.pending is not None:
-            got = ready.pending(wait)
-            if got is not None:
-                ready._poses, ready.pending = got, None
+        if self._prepared is not None:
+            self._prepared.receive(wait)
 
     def accents_ahead(self, coming: Sequence[AccentCommand], wait: float = 0.0) -> None:
         """In the wait before the prepared frame's time: solve that frame with the accents
@@ -429,12 +433,12 @@ class Director:
         if ready is None:
             return
         t = ready.t
-        due = sorted(e for e in self._accents_due if e[0] <= t + _DUE_EPS)
-        order = len(due) + self._seq  # ranks after every scheduled one, as schedule gives
-        due += sorted((c.t, order + i, c) for i, c in enumerate(coming) if c.t <= t + _DUE_EPS)
+        # ranked as ``schedule`` will rank them: after every one scheduled so far
+        due = [e for e in self._accents_due if e[0] <= t + _DUE_EPS]
+        due += [(c.t, self._seq + i, c) for i, c in enumerate(coming) if c.t <= t + _DUE_EPS]
         if not due:
             return
-        due.sort(key=lambda e: (e[0], e[1]))
+        due.sort(key=lambda e: (e[0], e[1]))  # the order ``advance`` pops them in
         commands = tuple(c for _, _, c in due)
         accents = self.accents.copy()
         for cmd in commands:

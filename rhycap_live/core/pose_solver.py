@@ -206,7 +206,6 @@ class PoseSolver:
     ) -> None:
         self.body = body
         self.postures = list(postures)
-        self.leader_rows = list(leaders)
         self.n = len(postures)
         self.chains = limb_chains(body, self.n)
         self.pelvis_pitch = np.array([p.pelvis_pitch for p in postures])

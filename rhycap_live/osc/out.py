@@ -10,7 +10,6 @@ goes on.
 
 from __future__ import annotations
 
-import math
 import socket
 import time
 from collections.abc import Callable, Sequence
@@ -22,6 +21,7 @@ from pythonosc.osc_message_builder import OscMessageBuilder
 from ..core.conductor import Conductor, HitRecord
 from ..core.director import Frame
 from ..core.forms import GESTURES, STANCES
+from ..core.rotations import yaw_of
 from ..formats.errors import UserInputError
 from ..run.clock import Clock, WallClock
 
@@ -93,15 +93,12 @@ class OscOut:
         conductor: Conductor,
         unix_time: Callable[[float], float],
         rate: float = DEFAULT_RATE,
-        messages: list[str] | None = None,
     ) -> None:
         self.targets = list(targets)
         self.conductor = conductor
         self.unix_time = unix_time
         self.period = 1.0 / rate if rate > 0 else float("inf")
-        self.messages = messages if messages is not None else conductor.messages
         self.sent = 0
-        self._told: set[str] = set()
         self._sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._addresses = [self._resolve(t) for t in self.targets]
         self._last_line: int | None = None
@@ -112,13 +109,8 @@ class OscOut:
         try:
             return socket.gethostbyname(target.host), target.port
         except OSError as err:
-            self._tell(f"OSC out {target.text}: {err}")
+            self.conductor.tell(f"OSC out {target.text}: {err}")
             return None
-
-    def _tell(self, message: str) -> None:
-        if message not in self._told:
-            self._told.add(message)
-            self.messages.append(message)
 
     def frame_messages(
         self, frame: Frame, hits: Sequence[HitRecord]
@@ -155,9 +147,9 @@ class OscOut:
         if t >= self._next_place:
             self._next_place = t + self.period
             heads = frame.poses.root[0::2]
-            for lion, (x, _, z) in enumerate(heads):
-                fx, fz = frame.facing[2 * lion]
-                msg = _message("/rhycap/lion", lion, float(x), float(z), _heading(fx, fz))
+            headings = yaw_of(frame.facing[0::2])
+            for lion, ((x, _, z), heading) in enumerate(zip(heads, headings, strict=True)):
+                msg = _message("/rhycap/lion", lion, float(x), float(z), float(heading))
                 out.append((t, msg))
         return out
 
@@ -181,15 +173,10 @@ class OscOut:
                 self._sock.sendto(data, address)
                 self.sent += count
             except OSError as err:  # nobody listening, a pulled cable: told once
-                self._tell(f"OSC out {target.text}: {err}")
+                self.conductor.tell(f"OSC out {target.text}: {err}")
 
     def close(self, failed: bool) -> None:
         self._sock.close()
-
-
-def _heading(fx: float, fz: float) -> float:
-    """The facing ``(x, z)`` as a heading, radians (0 faces +z, positive towards +x)."""
-    return math.atan2(fx, fz)
 
 
 def run_unix_time(clock: Clock | object) -> Callable[[float], float]:

@@ -198,8 +198,6 @@ def run_frames(run: Run) -> RunSummary:
         if poses is not None:
             stack.callback(poses.close)
             stack.callback(setattr, director, "pose_service", None)
-            stack.callback(lambda: setattr(summary, "worker_poses", pose_worker.answered))
-            pose_worker = poses
 
         def tell(message: str) -> None:
             summary.messages.append(message)
@@ -233,6 +231,7 @@ def run_frames(run: Run) -> RunSummary:
                 return
             if poses.failed is not None:
                 tell(poses.failed)
+                summary.worker_poses = poses.answered
                 director.pose_service, poses = None, None
             elif director.pose_service is None and poses.poll_ready():
                 director.pose_service = poses
@@ -314,4 +313,6 @@ def run_frames(run: Run) -> RunSummary:
                             accents_ahead(k / fps)
                 clock.wait(k / fps)
         summary.wall_seconds = clock.now() if clock.wall else None
+        if poses is not None:
+            summary.worker_poses = poses.answered
     return summary

@@ -52,7 +52,7 @@ class PoseWorker:
     """
 
     def __init__(self, solver: PoseSolver) -> None:
-        setup = (solver.body, solver.postures, solver.leader_rows, solver.hold_distance)
+        setup = (solver.body, solver.postures, solver.leaders.tolist(), solver.hold_distance)
         self._worker = WorkerProcess(__name__, setup)
         self._conn = self._worker.conn
         self._seq = 0

@@ -210,12 +210,13 @@ class Hud:
         pad = 12
         self.tempo.position = (pad, height - 28, 0)
         self.where.position = (pad, height - 50, 0)
-        self.rate.position = (pad + 330, height - 28, 0)
         self.ports.position = (width - pad, height - 22, 0)
         self.names.position = (pad, height - 76, 0)
         self.messages.position = (width / 2, height - 30, 0)
         self.messages.width = max(200, int(width * 0.5))
         self.lane_h = max(70, int(height * 0.16))
+        # the draw rate just above the lanes: clear of the messages along the top
+        self.rate.position = (pad, self.lane_h + 16, 0)
         self.lane_x0, self.lane_x1 = 70, width - 230
         self.lane_bg.position = (0, 0)
         self.lane_bg.width, self.lane_bg.height = width, self.lane_h + 8
