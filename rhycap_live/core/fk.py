@@ -17,9 +17,10 @@ from numpy.typing import NDArray
 from .body import INDEX, PARENTS, Body
 
 Array = NDArray[np.float64]
+Index = NDArray[np.intp]
 
 
-def _levels() -> tuple[tuple[Array, Array], ...]:
+def _levels() -> tuple[tuple[Index, Index], ...]:
     """The joints below the pelvis by depth in the tree, each level's joints ``(K,)`` and
     their parents ``(K,)`` (a parent is always a level up)."""
     depth = [0] * len(PARENTS)
@@ -27,8 +28,8 @@ def _levels() -> tuple[tuple[Array, Array], ...]:
         depth[j] = depth[PARENTS[j]] + 1
     out = []
     for d in range(1, max(depth) + 1):
-        joints = np.array([j for j in range(len(PARENTS)) if depth[j] == d])
-        out.append((joints, np.array([PARENTS[j] for j in joints])))
+        joints = np.array([j for j in range(len(PARENTS)) if depth[j] == d], dtype=np.intp)
+        out.append((joints, np.array([PARENTS[j] for j in joints], dtype=np.intp)))
     return tuple(out)
 
 

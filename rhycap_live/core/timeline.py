@@ -84,10 +84,10 @@ class TimelineBatch:
 
     def sample(self, t: float, rows: Array | None = None) -> Array:
         """Values ``(n, dim)`` (or of ``rows`` only) at time ``t`` seconds."""
-        times = self.times if rows is None else self.times[rows]
+        r = np.arange(self.times.shape[0]) if rows is None else np.asarray(rows, dtype=np.intp)
+        times = self.times if rows is None else self.times[r]
         idx = np.clip(np.sum(times <= t, axis=1) - 1, 0, self.max_keys - 2)
         # the two keys of each row picked straight from the tables (no copy of the rows)
-        r = np.arange(times.shape[0]) if rows is None else np.asarray(rows)
         values, tangents = self.values, self.tangents
         t0, t1 = self.times[r, idx], self.times[r, idx + 1]
         h = t1 - t0

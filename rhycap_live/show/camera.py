@@ -117,7 +117,8 @@ class Camera:
                 -math.cos(pitch) * math.cos(yaw),
             ]
         )
-        return self.target + self.distance * offset
+        eye: Array = self.target + self.distance * offset
+        return eye
 
     def view(self) -> Array:
         """The view matrix."""
