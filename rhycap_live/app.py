@@ -283,12 +283,16 @@ def replay(
     return summary
 
 
-def load_phrases(mapping: Mapping) -> dict[str, Play | str]:
+def load_phrases(mapping: Mapping, bundled_too: bool = False) -> dict[str, Play | str]:
     """The plays a mapping's ``phrase`` pads name, loaded now (so a hit never reads a
     file mid-show); a file that cannot be loaded maps to its one-line error, which the
     show reports when the pad is hit. A file is found as ``play`` finds it: from the working
-    folder, else among the bundled plays (``plays/lion_awakes.toml`` or ``lion_awakes``)."""
+    folder, else among the bundled plays (``plays/lion_awakes.toml`` or ``lion_awakes``).
+    ``bundled_too``: every bundled play as well, by its name (what a remote's ``phrase``
+    may name without a pad for it)."""
     files = {b.file for b in mapping.bindings() if b.command == "phrase" and b.file}
+    if bundled_too:
+        files |= set(bundled.bundled_names(bundled.PLAY))
     out: dict[str, Play | str] = {}
     for name in sorted(files):
         try:

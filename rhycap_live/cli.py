@@ -43,6 +43,17 @@ def _osc_target(text: str):  # type: ignore[no-untyped-def]
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def _osc_listen(text: str):  # type: ignore[no-untyped-def]
+    """``--osc-in [HOST:]PORT`` (argparse's error names it on bad text, exit 2)."""
+    from .formats.errors import UserInputError
+    from .osc.endpoint import LISTEN_HOST, parse_target
+
+    try:
+        return parse_target(text, "--osc-in", default_host=LISTEN_HOST)
+    except UserInputError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
 def _number(name: str, low: float, high: float, low_open: bool = False):  # type: ignore[no-untyped-def]
     def parse(text: str) -> float:
         try:
@@ -273,6 +284,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=Path,
         metavar="FILE.mid",
         help="record every received message (crash-safe, with a journal)",
+    )
+    live.add_argument(
+        "--osc-in",
+        type=_osc_listen,
+        metavar="[HOST:]PORT",
+        help="take commands as OSC over UDP (docs/osc.md) on PORT of 127.0.0.1, or of HOST",
     )
     _add_api_option(live)
     _add_run_options(live)
@@ -551,14 +568,21 @@ def cmd_live(args: argparse.Namespace) -> int:
     _check_outputs(args)
     mapping = _mapping(args.mapping)
     play = load_plays([resolve(PLAY, args.play)])[0] if args.play is not None else None
-    if not args.port and not args.virtual:
+    if not args.port and not args.virtual and args.osc_in is None:
         raise ArgumentError(
-            "live", "", "give --port NAME or --virtual NAME (see rhycap-live ports)"
+            "live",
+            "",
+            "give --port NAME, --virtual NAME (see rhycap-live ports) or --osc-in PORT",
         )
     request = ViewRequest.of(args)
     view = _view(request, live=True)
     live = LiveOptions(
-        tuple(args.port), tuple(args.virtual), args.midi_api, args.record, args.drums_out
+        tuple(args.port),
+        tuple(args.virtual),
+        args.midi_api,
+        args.record,
+        args.drums_out,
+        args.osc_in,
     )
     summary = run_live(mapping, play, _options(args), live, view)
     print(f"live: {summary.hits} hits, {summary.actions} actions in {summary.seconds:.1f} s")

@@ -65,7 +65,7 @@ from ..app import build_director, load_phrases
 from ..core.commands import Command, PlaySettings, script_commands
 from ..core.conductor import Conductor, HitRecord
 from ..core.director import Director, Frame
-from ..core.events import MidiEvent
+from ..core.remote import InputEvent
 from ..core.stage import Stage
 from ..formats.mapping import default_mapping
 from ..formats.play import load_play
@@ -386,7 +386,7 @@ class _TimedEvents(PortEvents):
         super().__init__(ports)
         self.polls: list[float] = []
 
-    def __call__(self, t: float) -> list[MidiEvent]:
+    def __call__(self, t: float) -> Sequence[InputEvent]:
         self.polls.append(time.monotonic())
         return super().__call__(t)
 

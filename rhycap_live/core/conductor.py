@@ -33,6 +33,7 @@ from .commands import (
 from .events import MidiEvent
 from .mapping import Binding, Mapping, accent_kind
 from .quantiser import Quantiser, Scheduled
+from .remote import InputEvent, Level, Point, RemoteCommand
 from .rhythm import sixteenth_seconds
 from .script import ActionCode, ActionKind, Play
 from .tempo import ClockFollower, FreeGrid, TapTempo
@@ -47,7 +48,9 @@ MESSAGES_KEPT = 64
 @dataclass(frozen=True)
 class HitRecord:
     """A note-on as the trace reports it: what it was mapped to (``command`` None when the
-    mapping has nothing for it) and the grid line it fell nearest (``grid_t``)."""
+    mapping has nothing for it) and the grid line it fell nearest (``grid_t``); or a
+    remote command (``source`` ``osc``: ``command`` its text, for ``lion``; no channel or
+    note)."""
 
     t: float
     port: str
@@ -56,6 +59,8 @@ class HitRecord:
     velocity: int
     command: str | None
     grid_t: float | None
+    source: str = "midi"
+    lion: int | None = None
 
 
 @dataclass
@@ -195,8 +200,11 @@ class Conductor:
 
     # -- input -------------------------------------------------------------------------
 
-    def feed(self, event: MidiEvent) -> HitRecord | None:
-        """Take one event; returns the hit record of a note-on (None for anything else)."""
+    def feed(self, event: InputEvent) -> HitRecord | None:
+        """Take one event; returns the hit record of a note-on or a remote command (None
+        for anything else)."""
+        if isinstance(event, RemoteCommand):
+            return self._remote(event)
         if event.type in ("clock", "start", "stop", "continue", "songpos"):
             self.clock.feed(event)
             if self.clock.running:
@@ -254,13 +262,46 @@ class Conductor:
         elif binding.command == "exaggeration":
             self.state[lion].ex = binding.level(event.value)
 
-    def press(self, t: float, binding: Binding, lion: int, velocity: int = 100) -> None:
-        """A command from the keyboard or the mouse at ``t`` seconds, taken like a pad hit
-        of ``velocity`` bound to ``binding`` (same state, grid and quantiser; its commands
-        carry the source ``key``)."""
+    def press(
+        self,
+        t: float,
+        binding: Binding,
+        lion: int,
+        velocity: int = 100,
+        source: str = "key",
+        port: str = "keyboard",
+    ) -> None:
+        """A command from the keyboard, the mouse or a remote at ``t`` seconds, taken like a
+        pad hit of ``velocity`` bound to ``binding`` (same state, grid and quantiser; its
+        commands carry ``source``)."""
         if 0 <= lion < self.lions:
-            event = MidiEvent(t, "keyboard", "note_on", channel=0, velocity=velocity)
-            self._note(event, binding, lion, "key")
+            event = MidiEvent(t, port, "note_on", channel=0, velocity=velocity)
+            self._note(event, binding, lion, source)
+
+    def _remote(self, cmd: RemoteCommand) -> HitRecord:
+        """A remote command: a pad's taken as ``press`` takes it, a level set, a goal point
+        sent; for a lion not in the troupe, a message and nothing else."""
+        if not 0 <= cmd.lion < self.lions:
+            self.messages.append(f"{cmd.source} {cmd.text}: no lion {cmd.lion} in this troupe")
+        elif isinstance(cmd.command, Level):
+            self._level(cmd.t, cmd.lion, cmd.command, cmd.source)
+        elif isinstance(cmd.command, Point):
+            goal = (cmd.command.x, cmd.command.z)
+            self._ready.append(GoalCommand(cmd.t, cmd.lion, goal, cmd.source))
+        else:
+            self.press(cmd.t, cmd.command, cmd.lion, cmd.velocity, cmd.source, cmd.port)
+        _, grid_t = self.grid.nearest_line(cmd.t)
+        return HitRecord(
+            cmd.t, cmd.port, 0, 0, cmd.velocity, cmd.text, grid_t, cmd.source, cmd.lion
+        )
+
+    def _level(self, t: float, lion: int, level: Level, source: str) -> None:
+        if level.name == "tempo":
+            self.set_tempo(t, level.value, source)
+        elif level.name == "exaggeration":
+            self.state[lion].ex = level.value
+        else:
+            self.state[lion].timing = level.value
 
     def send(self, command: Command) -> None:
         """Hand ``command`` (a clicked goal) over with the next ``due``, as it is."""
@@ -308,7 +349,7 @@ class Conductor:
         kind = ac.kind_index(accent_kind(b))
         return AccentCommand(event.t, lion, kind, size, decay, 1.0 if left else -1.0, source)
 
-    def accents_coming(self, events: Sequence[MidiEvent]) -> list[AccentCommand]:
+    def accents_coming(self, events: Sequence[InputEvent]) -> list[AccentCommand]:
         """The accents ``feed`` would hand over for ``events`` (polled, not fed yet), in the
         order ``due`` would, leaving the conductor as it was: a guess for working the
         accents ahead (``Director.accents_ahead``), right unless something fed before
@@ -316,11 +357,11 @@ class Conductor:
         left = {lion: state.accent_left for lion, state in enumerate(self.state)}
         out = []
         for event in events:
-            binding = self.mapping.note(event) if event.type == "note_on" else None
-            lion = self.mapping.lion(event)
-            if binding is None or not 0 <= lion < self.lions:
+            hit = _pad_hit(event, self.mapping)
+            if hit is None or not 0 <= hit[2] < self.lions:
                 continue
-            cmd = self._accent_command(event, binding, lion, left[lion], "midi")
+            note, binding, lion, source = hit
+            cmd = self._accent_command(note, binding, lion, left[lion], source)
             if cmd is not None:
                 left[lion] = not left[lion]
                 out.append(cmd)
@@ -398,6 +439,18 @@ class Conductor:
         """When sixteenth line ``index`` falls (a stopped clock: the free grid's)."""
         time = self.clock.line_time(index) if self.clock.running else None
         return self.free.line_time(index) if time is None else time
+
+
+def _pad_hit(event: InputEvent, mapping: Mapping) -> tuple[MidiEvent, Binding, int, str] | None:
+    """What ``event`` hits as a pad (the note-on, its binding, the lion, the source), if
+    it hits one: a mapped note-on, or a remote command of a pad's command."""
+    if isinstance(event, RemoteCommand):
+        if not isinstance(event.command, Binding):
+            return None
+        note = MidiEvent(event.t, event.port, "note_on", velocity=event.velocity)
+        return note, event.command, event.lion, event.source
+    binding = mapping.note(event) if event.type == "note_on" else None
+    return None if binding is None else (event, binding, mapping.lion(event), "midi")
 
 
 def id_of(s: Scheduled) -> tuple[float, float, int]:

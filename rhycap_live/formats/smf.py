@@ -1,5 +1,9 @@
 """Standard MIDI Files in and out: recordings become ``MidiEvent`` lists on file time.
 
+A show's remote commands (OSC in) are kept beside its MIDI as text meta events
+``rhycap-live SOURCE lion LION velocity V: COMMAND`` (``command_payload``), read back as
+``RemoteCommand``s (``Recording.commands``), so a replay is given what the show was.
+
 Reading catches every failure of mido's reader (damaged files raise EOFError, OSError,
 ValueError, KeySignatureError, IndexError and more) and reports it as one ``MidiFileError``.
 Channels are 1-16 as drummers count; a note-on with velocity 0 is a note-off.
@@ -11,6 +15,7 @@ import bisect
 import contextlib
 import io
 import os
+import re
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass, replace
@@ -19,6 +24,8 @@ from pathlib import Path
 import mido
 
 from ..core.events import MidiEvent
+from ..core.mapping import CommandError
+from ..core.remote import RemoteCommand
 from .errors import MidiFileError
 
 
@@ -28,6 +35,7 @@ class Recording:
 
     Attributes:
         events: every channel message in time order (seconds from the file's start).
+        commands: the remote commands recorded with them.
         tempos: ``(t, bpm)`` of each tempo change, the first at 0 (120 BPM if none).
         length: the file's length in seconds.
         source: the path, for messages and for the events' ``port``.
@@ -37,6 +45,8 @@ class Recording:
     tempos: tuple[tuple[float, float], ...]
     length: float
     source: str
+    #: The remote commands a show recorded (OSC in), in time order.
+    commands: tuple[RemoteCommand, ...] = ()
 
     def bpm_at(self, t: float) -> float:
         """The tempo in force at ``t`` seconds."""
@@ -91,7 +101,7 @@ def load_midi(path: str | Path) -> Recording:
             raise ValueError(f"unknown format {midi.type} (0, 1 and 2 exist)")
         seconds_per_tick = _division(midi.ticks_per_beat)
         sequences = [midi.tracks] if midi.type != 2 else [[track] for track in midi.tracks]
-        events: list[MidiEvent] = []
+        events: list[MidiEvent | RemoteCommand] = []
         tempos: list[tuple[float, float]] = []
         length = 0.0
         for tracks in sequences:  # format 2: one after another
@@ -108,7 +118,9 @@ def load_midi(path: str | Path) -> Recording:
         raise MidiFileError(source, "", f"not a readable Standard MIDI File: {reason}") from None
     if not tempos or tempos[0][0] > 0.0:
         tempos.insert(0, (0.0, DEFAULT_BPM))
-    return Recording(tuple(events), tuple(tempos), length, source)
+    midi = tuple(e for e in events if isinstance(e, MidiEvent))
+    commands = tuple(e for e in events if isinstance(e, RemoteCommand))
+    return Recording(midi, tuple(tempos), length, source, commands)
 
 
 #: The tempo of a file (or a format 2 sequence) until its first tempo event, BPM.
@@ -140,7 +152,7 @@ def _read_sequence(
     seconds_per_tick: SecondsPerTick,
     start: float,
     source: str,
-    events: list[MidiEvent],
+    events: list[MidiEvent | RemoteCommand],
     tempos: list[tuple[float, float]],
 ) -> float:
     """Append the events and tempo changes of ``tracks`` played together from ``start``
@@ -163,10 +175,44 @@ def _read_sequence(
             anchor_tick, anchor_t, bpm = tick, t, mido.tempo2bpm(msg.tempo)
             _add_tempo(tempos, t, bpm)
             continue
+        if msg.type == "text" and msg.text.startswith(COMMAND_PREFIX):
+            events.append(_command_of(msg.text, t, source))
+            continue
         event = event_of(msg, t, source)
         if event is not None:
             events.append(event)
     return t
+
+
+#: How a recorded remote command's text event begins.
+COMMAND_PREFIX = "rhycap-live "
+_COMMAND_RE = re.compile(r"rhycap-live ([a-z]+) lion ([0-9]+) velocity ([0-9]+): (.+)", re.S)
+
+
+def command_payload(cmd: RemoteCommand) -> str:
+    """The text of the meta event that records ``cmd``."""
+    return f"{COMMAND_PREFIX}{cmd.source} lion {cmd.lion} velocity {cmd.velocity}: {cmd.text}"
+
+
+def command_bytes(payload: str) -> tuple[int, ...]:
+    """The bytes of the text meta event holding ``payload`` (UTF-8; delta time not
+    included)."""
+    text = payload.encode("utf-8")
+    return (0xFF, 0x01, *_variable(len(text)), *text)
+
+
+def _command_of(text: str, t: float, source: str) -> RemoteCommand:
+    """The remote command of a recorded text event at ``t`` seconds (mido reads text
+    events as Latin-1; we wrote UTF-8); one that does not read is the file's error."""
+    text = text.encode("latin-1", errors="replace").decode("utf-8", errors="replace")
+    match = _COMMAND_RE.fullmatch(text)
+    try:
+        if match is None:
+            raise CommandError("expected 'rhycap-live SOURCE lion N velocity V: COMMAND'")
+        who, lion, velocity, command = match.groups()
+        return RemoteCommand.of(t, source, int(lion), command, int(velocity), who)
+    except CommandError as err:
+        raise ValueError(f"the recorded command {text!r} at {t:.3f} s: {err}") from None
 
 
 def _add_tempo(tempos: list[tuple[float, float]], t: float, bpm: float) -> None:
@@ -246,6 +292,23 @@ _CHANNEL_LENGTH = {0x8: 3, 0x9: 3, 0xA: 3, 0xB: 3, 0xC: 2, 0xD: 2, 0xE: 3}
 _END_OF_TRACK = b"\x00\xff\x2f\x00"
 
 
+def track_bytes(data: tuple[int, ...]) -> bytes | None:
+    """The bytes of a well-formed channel message or of a recorded command's text event
+    (``command_bytes``), or None."""
+    return channel_bytes(data) or _command_event(data)
+
+
+def _command_event(data: tuple[int, ...]) -> bytes | None:
+    if data[:2] != (0xFF, 0x01) or not all(isinstance(b, int) and 0 <= b <= 0xFF for b in data):
+        return None
+    raw = bytes(data)
+    try:
+        payload = raw[2:].lstrip(bytes(range(0x80, 0x100)))[1:].decode("utf-8")
+    except UnicodeDecodeError:
+        return None
+    return raw if command_bytes(payload) == data and payload.startswith(COMMAND_PREFIX) else None
+
+
 def channel_bytes(data: tuple[int, ...]) -> bytes | None:
     """The bytes of a well-formed channel message (status 0x80-0xEF and as many data bytes
     as it takes, each 0-127), or None."""
@@ -307,7 +370,8 @@ class TrackEncoder:
     def add(
         self, messages: list[tuple[float, tuple[int, ...]]], tempos: list[tuple[float, float]]
     ) -> None:
-        """Encode channel messages ``(t seconds, bytes)`` and tempo changes ``(t, bpm)``
+        """Encode channel messages and recorded commands ``(t seconds, bytes)``
+        (``track_bytes``) and tempo changes ``(t, bpm)``
         (each tempo change before the messages at its time; a malformed message is left
         out)."""
         new: list[tuple[tuple[float, int, int], bytes]] = []
@@ -316,7 +380,7 @@ class TrackEncoder:
             new.append(((t, 0, self._tempos), _tempo_event(bpm)))
             self._tempos += 1
         for t, data in messages:
-            raw = channel_bytes(data)
+            raw = track_bytes(data)
             if raw is not None:
                 new.append(((t, 1, self._messages), raw))
             self._messages += 1

@@ -146,7 +146,21 @@ def plan_line(p: PlanRecord) -> str:
 
 
 def hit_line(h: HitRecord) -> str:
-    """One ``hit`` line: every note-on, mapped (``command``) or not (null)."""
+    """One ``hit`` line: every note-on, mapped (``command``) or not (null); or one
+    ``command`` line: a remote command (OSC in)."""
+    if h.source != "midi":
+        return _dumps(
+            {
+                "type": "command",
+                "t": _t(h.t),
+                "source": h.source,
+                "port": h.port,
+                "lion": h.lion,
+                "command": h.command,
+                "velocity": h.velocity,
+                "grid_t": None if h.grid_t is None else _t(h.grid_t),
+            }
+        )
     return _dumps(
         {
             "type": "hit",

@@ -10,7 +10,9 @@ rebuilds the rest from the journal (a damaged line is skipped and reported, the 
 recovered).
 
 Journal lines: a header ``{"format":"rhycap-journal","version":1}``, then
-``{"t":s,"port":name,"raw":[bytes]}`` per message and ``{"t":s,"bpm":b}`` per tempo change.
+``{"t":s,"port":name,"raw":[bytes]}`` per message, ``{"t":s,"port":name,"command":text}``
+per remote command (OSC in; the text of its SMF text event) and ``{"t":s,"bpm":b}`` per
+tempo change.
 """
 
 from __future__ import annotations
@@ -22,9 +24,16 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any, TypeGuard
 
-from ..core.events import MidiEvent
+from ..core.remote import InputEvent, RemoteCommand
 from ..formats.errors import MidiFileError
-from ..formats.smf import TrackEncoder, replace_file, write_midi
+from ..formats.smf import (
+    COMMAND_PREFIX,
+    TrackEncoder,
+    command_bytes,
+    command_payload,
+    replace_file,
+    write_midi,
+)
 from .file_writer import FileWriter
 
 #: The SMF on disk is rewritten at least this often, seconds.
@@ -76,9 +85,14 @@ class Recorder:
         else:
             self._journal_failing = False
 
-    def record(self, event: MidiEvent) -> None:
-        """Keep a channel message (notes, controllers, program changes, ...)."""
-        if event.raw and 0x80 <= event.raw[0] < 0xF0:
+    def record(self, event: InputEvent) -> None:
+        """Keep a channel message (notes, controllers, program changes, ...) or a remote
+        command (as a text event: ``formats.smf.command_payload``)."""
+        if isinstance(event, RemoteCommand):
+            payload = command_payload(event)
+            self._new.append((event.t, command_bytes(payload)))
+            self._line({"t": round(event.t, 6), "port": event.port, "command": payload})
+        elif event.raw and 0x80 <= event.raw[0] < 0xF0:
             self._new.append((event.t, event.raw))
             self._line({"t": round(event.t, 6), "port": event.port, "raw": list(event.raw)})
 
@@ -196,7 +210,12 @@ def _number(x: object) -> TypeGuard[float]:
 
 
 def _message(obj: dict[str, Any]) -> tuple[float, tuple[int, ...]] | None:
-    t, raw = obj.get("t"), obj.get("raw")
+    t, command = obj.get("t"), obj.get("command")
+    if isinstance(command, str):  # a remote command
+        if not (_number(t) and t >= 0 and command.startswith(COMMAND_PREFIX)):
+            return None
+        return float(t), command_bytes(command)
+    raw = obj.get("raw")
     if not (_number(t) and t >= 0 and isinstance(raw, list) and raw):
         return None
     if not all(isinstance(b, int) and 0 <= b <= 0xFF for b in raw) or not 0x80 <= raw[0] < 0xF0:

@@ -34,6 +34,8 @@ from ..core.commands import PlaySettings
 from ..core.mapping import Mapping
 from ..core.play_cursor import PlayCursor
 from ..core.script import Play
+from ..osc.endpoint import Target
+from ..osc.listen import OscIn
 from ..run.clock import WallClock
 from ..run.loop import RunSummary, run_frames
 from ..run.sinks import SinkFactory
@@ -51,6 +53,8 @@ class LiveOptions:
     midi_api: str | None = None
     record: Path | None = None
     drums_out: str | None = None
+    #: ``--osc-in``: where to listen for OSC commands (``osc.endpoint.Target``).
+    osc_in: Target | None = None
 
 
 class _Stop:
@@ -80,16 +84,21 @@ class _Stop:
 PortOpener = Callable[[contextlib.ExitStack, WallClock], list[EventSource]]
 
 
-def open_ports(live: LiveOptions, api: int) -> PortOpener:
-    """The ``--port`` and ``--virtual`` inputs of ``live`` on the MIDI ``api``, each closed
-    by the stack (also when a later one fails to open)."""
+def open_ports(live: LiveOptions, api: int | None) -> PortOpener:
+    """The ``--port`` and ``--virtual`` inputs of ``live`` on the MIDI ``api`` (None when
+    it has none) and its ``--osc-in``, each closed by the stack (also when a later one
+    fails to open)."""
 
     def opener(stack: contextlib.ExitStack, clock: WallClock) -> list[EventSource]:
         ports: list[EventSource] = []
         for name, virtual in [(n, False) for n in live.ports] + [(n, True) for n in live.virtual]:
-            port = PortInput(api, name, clock, virtual=virtual)
+            port = PortInput(_picked(api), name, clock, virtual=virtual)
             stack.callback(port.close)
             ports.append(port)
+        if live.osc_in is not None:
+            osc = OscIn(live.osc_in, clock)
+            stack.callback(osc.close)
+            ports.append(osc)
         return ports
 
     return opener
@@ -112,14 +121,15 @@ def run_live(
     clock.start()
     # the MIDI API is picked once (each try opens a client), and only when a port needs it
     # (None: no part of this run opens a port)
-    needs_api = ports is None or live.drums_out is not None
+    midi_in = ports is None and bool(live.ports or live.virtual)
+    needs_api = midi_in or live.drums_out is not None
     api = pick_api(live.midi_api)[1] if needs_api else None
-    opener = ports if ports is not None else open_ports(live, _picked(api))
+    opener = ports if ports is not None else open_ports(live, api)
     plays = [play] if play is not None else []
     stage = resolve_stage(options, plays) or OPEN_STAGE
     director = build_director(stage)
     bpm, tempo_source = _tempo(play, options.settings)
-    phrases = load_phrases(mapping)
+    phrases = load_phrases(mapping, bundled_too=live.osc_in is not None)
     conductor = conductor_for(
         director, mapping, bpm, tempo_source, phrases, options.settings.accent
     )
@@ -127,7 +137,11 @@ def run_live(
     director.schedule(goal_commands(stage, grid_beat_time(conductor)))
     cursor = PlayCursor(play, director.lions, options.settings) if play is not None else None
     header = {
-        "live": {"ports": list(live.ports), "virtual": list(live.virtual)},
+        "live": {
+            "ports": list(live.ports),
+            "virtual": list(live.virtual),
+            "osc_in": None if live.osc_in is None else live.osc_in.text,
+        },
         "mapping": {"name": mapping.name, "source": mapping.source},
     }
     with contextlib.ExitStack() as stack:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import socket
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
 
 from pythonosc.osc_bundle_builder import OscBundleBuilder
 from pythonosc.osc_message_builder import OscMessageBuilder
@@ -22,8 +21,18 @@ from ..core.conductor import Conductor, HitRecord
 from ..core.director import Frame
 from ..core.forms import GESTURES, STANCES
 from ..core.rotations import yaw_of
-from ..formats.errors import UserInputError
 from ..run.clock import Clock, WallClock
+from .endpoint import Target, parse_target
+
+__all__ = [
+    "ADDRESSES",
+    "DEFAULT_RATE",
+    "OscOut",
+    "Target",
+    "action_name",
+    "parse_target",
+    "run_unix_time",
+]
 
 #: Every address we send, with its arguments (``docs/osc.md`` is this table, in words).
 ADDRESSES = {
@@ -39,26 +48,6 @@ DEFAULT_RATE = 30.0
 #: Sixteenths a beat and beats a bar (the grid is 4/4).
 LINES_PER_BEAT = 4
 BEATS_PER_BAR = 4
-
-
-@dataclass(frozen=True)
-class Target:
-    """Where to send: ``host`` and UDP ``port``."""
-
-    host: str
-    port: int
-
-    @property
-    def text(self) -> str:
-        return f"{self.host}:{self.port}"
-
-
-def parse_target(text: str) -> Target:
-    """``HOST:PORT`` (the port 1..65535); bad text raises ``UserInputError`` naming it."""
-    host, sep, port = text.rpartition(":")
-    if not sep or not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise UserInputError("--osc-out", repr(text), "expected HOST:PORT, e.g. 127.0.0.1:9000")
-    return Target(host, int(port))
 
 
 def _message(address: str, *args: float | int | str) -> OscMessageBuilder:
@@ -122,6 +111,7 @@ class OscOut:
             (h.t, _message("/rhycap/hit", h.t, h.port, h.channel, h.note, h.velocity,
                            h.command or ""))
             for h in hits
+            if h.source == "midi"  # a remote's command is not a hit
         ]  # fmt: skip
         for a in frame.actions:
             name = action_name(a.kind, a.code)

@@ -17,9 +17,9 @@ from typing import Protocol
 from ..core.commands import AccentCommand, Command
 from ..core.conductor import Conductor, HitRecord
 from ..core.director import Director
-from ..core.events import MidiEvent
 from ..core.mapping import Mapping
 from ..core.play_cursor import PlayCursor
+from ..core.remote import InputEvent
 from ..core.script import Play
 from ..formats.smf import Recording
 
@@ -42,16 +42,16 @@ class EventSource(Protocol):
     @property
     def status(self) -> PortState: ...
 
-    def poll(self) -> list[MidiEvent]: ...
+    def poll(self) -> Sequence[InputEvent]: ...
 
     def close(self) -> None: ...
 
 
 #: Events due by ``t`` seconds, in time order.
-Events = Callable[[float], list[MidiEvent]]
+Events = Callable[[float], Sequence[InputEvent]]
 
 
-def no_events(t: float) -> list[MidiEvent]:
+def no_events(t: float) -> list[InputEvent]:
     return []
 
 
@@ -60,10 +60,11 @@ class FileEvents:
     ``t`` seconds."""
 
     def __init__(self, recording: Recording) -> None:
-        self.events = recording.events
+        events: list[InputEvent] = [*recording.events, *recording.commands]
+        self.events = sorted(events, key=lambda e: e.t)  # stable: MIDI first at one time
         self.cursor = 0
 
-    def __call__(self, t: float) -> list[MidiEvent]:
+    def __call__(self, t: float) -> Sequence[InputEvent]:
         start = self.cursor
         while self.cursor < len(self.events) and self.events[self.cursor].t <= t:
             self.cursor += 1
@@ -88,7 +89,7 @@ class PortEvents:
 
     def __init__(self, ports: Sequence[EventSource]) -> None:
         self.ports = list(ports)
-        self._held: list[MidiEvent] = []  # polled, but for a later frame
+        self._held: list[InputEvent] = []  # polled, but for a later frame
 
     def listen(self) -> bool:
         """Poll every port now and keep what came for its frame: called while the loop
@@ -101,12 +102,12 @@ class PortEvents:
             self._held += port.poll()
         return len(self._held) > held
 
-    def coming(self, t: float) -> list[MidiEvent]:
+    def coming(self, t: float) -> list[InputEvent]:
         """What the frame of ``t`` would hand over of the events polled so far (it may
         poll more), leaving them held."""
         return self._hand_over(sorted(self._held, key=lambda e: e.t), t)[0]
 
-    def __call__(self, t: float) -> list[MidiEvent]:
+    def __call__(self, t: float) -> Sequence[InputEvent]:
         events = self._held
         for port in self.ports:
             events += port.poll()
@@ -115,7 +116,7 @@ class PortEvents:
         return now
 
     @staticmethod
-    def _hand_over(events: list[MidiEvent], t: float) -> tuple[list[MidiEvent], list[MidiEvent]]:
+    def _hand_over(events: list[InputEvent], t: float) -> tuple[list[InputEvent], list[InputEvent]]:
         """``events`` (in time order) split into those for the frame of ``t`` (stamped
         ``t`` at the latest) and those held for a later one."""
         now = [e for e in events if e.t <= t + POLLED_LATE_S]
@@ -151,7 +152,7 @@ class Source:
         self.conductor = conductor
         self.events = events
         self.cursor = cursor
-        self.polled: list[MidiEvent] = []
+        self.polled: Sequence[InputEvent] = []
 
     def ahead(self, t: float) -> list[Command]:
         """The commands due by ``t`` from what came before the frame of ``t``: the hits

@@ -295,3 +295,53 @@ def test_a_journal_that_cannot_be_written_is_said_once_and_the_smf_still_saved(
     recorder.close()
     assert recorder.problems() == []
     assert len(load_midi(path).events) == count + 12
+
+
+def test_remote_commands_are_recorded_as_text_events_and_read_back(tmp_path: Path) -> None:
+    from rhycap_live.core.remote import RemoteCommand
+    from rhycap_live.live.recorder import recover
+
+    path = tmp_path / "show.mid"
+    recorder = Recorder(path, 120.0)
+    sent = [
+        RemoteCommand.of(0.25, "OSC in 127.0.0.1:9001", 0, "stance 3"),
+        RemoteCommand.of(0.5, "OSC in 127.0.0.1:9001", 1, "gesture 2 left 4", 120),
+        RemoteCommand.of(0.75, "OSC in 127.0.0.1:9001", 0, "phrase plays/獅子.toml"),
+        RemoteCommand.of(1.0, "OSC in 127.0.0.1:9001", 0, "tempo 132.5"),
+    ]
+    recorder.record(MidiEvent(0.5, "kit", "note_on", 10, 36, 100, raw=(0x99, 36, 100)))
+    for cmd in sent:
+        recorder.record(cmd)
+    recorder.close()
+
+    def check(recording_path: Path) -> None:
+        recording = load_midi(recording_path)
+        assert len(recording.events) == 1
+        got = [(c.lion, c.text, c.velocity, c.source, c.port) for c in recording.commands]
+        assert got == [(c.lion, c.text, c.velocity, "osc", str(recording_path)) for c in sent]
+        for c, s in zip(recording.commands, sent, strict=True):
+            assert c.t == pytest.approx(s.t, abs=TICK) and c.command == s.command
+        # mido, a reader we did not write, sees them as text events
+        texts = [m.text for m in mido.MidiFile(recording_path).tracks[0] if m.type == "text"]
+        assert len(texts) == 4 and texts[0] == "rhycap-live osc lion 0 velocity 96: stance 3"
+
+    check(path)
+    path.unlink()
+    assert recover(path).messages == 5  # the journal holds them too
+    check(path)
+
+
+def test_a_recorded_command_that_does_not_read_names_the_file_and_time(tmp_path: Path) -> None:
+    path = tmp_path / "bad.mid"
+    track = mido.MidiTrack(
+        [mido.MetaMessage("text", text="rhycap-live osc lion 0 velocity 96: jump")]
+    )
+    midi = mido.MidiFile(type=0, ticks_per_beat=480)
+    midi.tracks.append(track)
+    midi.save(path)
+    with pytest.raises(MidiFileError, match=r"the recorded command .*jump.* at 0.000 s: unknown"):
+        load_midi(path)
+    plain = tmp_path / "plain.mid"  # a text event of someone else's is just a text event
+    midi.tracks[0] = mido.MidiTrack([mido.MetaMessage("text", text="drums by Ana")])
+    midi.save(plain)
+    assert load_midi(plain).commands == ()
