@@ -50,7 +50,6 @@ def test_oscdump_receives_the_shows_actions_beats_and_places(tmp_path: Path) -> 
     try:
         time.sleep(0.5)  # it listens
         trace = tmp_path / "t.jsonl"
-        started = time.monotonic()
         run = subprocess.run(
             [sys.executable, "-m", "rhycap_live", "play", "sneaking_lion", "--headless",
              "--seconds", "4", "--trace", str(trace), "--osc-out", f"127.0.0.1:{port}",
@@ -58,8 +57,10 @@ def test_oscdump_receives_the_shows_actions_beats_and_places(tmp_path: Path) -> 
             cwd=REPO, capture_output=True, text=True, timeout=120,
         )  # fmt: skip
         assert run.returncode == 0, run.stderr
-        # liblo dispatches a bundle at its time tag: the replay's run out in wall time
-        time.sleep(max(0.0, started + 4.0 + 1.5 - time.monotonic()))
+        # liblo dispatches a bundle at its time tag, counted from the first frame sent (after
+        # the run's start-up, which a loaded machine makes long): every tag falls within the
+        # run's 4 s after the run returned
+        time.sleep(4.0 + 1.5)
     finally:
         dump.terminate()
         dump.wait(timeout=10)
