@@ -17,7 +17,7 @@ from typing import IO, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.body import JOINTS
+from ..core.body import JOINTS, LIMBS
 from ..core.conductor import HitRecord
 from ..core.director import ActionRecord, Dancer
 from ..core.navigation import PlanRecord
@@ -71,11 +71,23 @@ def action_line(a: ActionRecord) -> str:
     )
 
 
-def frame_line(t: float, positions: NDArray[np.float64], facing: NDArray[np.float64]) -> str:
-    """One ``frame`` line: joints ``(N, J, 3)`` metres and facing ``(N, 2)`` as ``(x, z)``."""
+def frame_line(
+    t: float,
+    positions: NDArray[np.float64],
+    facing: NDArray[np.float64],
+    clamped: NDArray[np.bool_] | None = None,
+) -> str:
+    """One ``frame`` line: joints ``(N, J, 3)`` metres and facing ``(N, 2)`` as ``(x, z)``;
+    with ``clamped (N, 4)`` (the limbs of ``core.body.LIMBS`` whose target was out of
+    reach) the key ``clamped``, ``[[dancer, limb name], ...]``, only when a limb was (a frame
+    with none is written as without it)."""
     joints = np.round(positions, _POS_DIGITS) + 0.0  # + 0.0 turns -0.0 into 0.0
     face = np.round(facing, _POS_DIGITS) + 0.0
-    return _dumps({"type": "frame", "t": _t(t), "joints": joints.tolist(), "facing": face.tolist()})
+    obj: dict[str, Any] = {"type": "frame", "t": _t(t), "joints": joints.tolist()}
+    obj["facing"] = face.tolist()
+    if clamped is not None and clamped.any():
+        obj["clamped"] = [[int(d), LIMBS[k].name] for d, k in np.argwhere(clamped)]
+    return _dumps(obj)
 
 
 class TraceWriter:

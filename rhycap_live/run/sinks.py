@@ -72,7 +72,8 @@ class TraceSink:
             write(trace.plan_line(plan))
         for action in frame.actions:
             write(trace.action_line(action))
-        write(trace.frame_line(frame.t, frame.poses.positions, frame.facing))
+        poses = frame.poses
+        write(trace.frame_line(frame.t, poses.positions, frame.facing, poses.clamped))
 
     def close(self, failed: bool) -> None:
         self.writer.__exit__(None, None, None)
