@@ -318,6 +318,19 @@ def build_parser() -> argparse.ArgumentParser:
     plot.add_argument("--out", type=Path, required=True, metavar="FILE.png", help="the image")
     plot.add_argument("--lion", type=int, default=0, help="which lion (default 0)")
 
+    score = sub.add_parser("score", help="how musical a run's dance is, from its trace")
+    score.add_argument(
+        "traces", nargs="+", type=Path, metavar="TRACE.jsonl", help="traces (--trace)"
+    )
+    score.add_argument(
+        "--music",
+        choices=("auto", "plays", "hits"),
+        default="auto",
+        help="the music beats: the plays' beat tracks or the mapped hits (default auto: "
+        "the hits when there are any)",
+    )
+    score.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
+
     demo = sub.add_parser(
         "demo",
         help="replay the bundled drum session on the bundled stage (a window, or a video "
@@ -628,6 +641,18 @@ def cmd_plot(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_score(args: argparse.Namespace) -> int:
+    from .scoring import score_trace, write_json
+
+    scores = [score_trace(path, args.music) for path in args.traces]
+    for k, result in enumerate(scores):
+        print("\n".join(([""] if k else []) + result.lines()))
+    if args.json is not None:
+        write_json(args.json, scores)
+        print(f"json: {args.json}")
+    return 0
+
+
 def cmd_recover(args: argparse.Namespace) -> int:
     from .live.recorder import describe_lines, journal_path, recover
 
@@ -710,6 +735,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "recover": cmd_recover,
         "learn": cmd_learn,
         "plot": cmd_plot,
+        "score": cmd_score,
         "demo": cmd_demo,
         "bench": cmd_bench,
         "doctor": cmd_doctor,
