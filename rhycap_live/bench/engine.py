@@ -496,6 +496,11 @@ def run(argv: Sequence[str] | None = None) -> int:
         }
         print()
         print("\n".join(_engine_lines(rows)))
+        from . import score as score_bench  # runs the plays and sessions: not at the top
+
+        out["score"] = score_bench.bench_score(args.quick)
+        print()
+        print("\n".join(score_bench.report_lines(out["score"])))
     if args.what in ("all", "ik"):
         res = bench_ik(repeats=10, peer_targets=3) if args.quick else bench_ik()
         out["ik"] = res
