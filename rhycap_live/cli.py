@@ -327,7 +327,7 @@ def build_parser() -> argparse.ArgumentParser:
         choices=("auto", "plays", "hits"),
         default="auto",
         help="the music beats: the plays' beat tracks or the mapped hits (default auto: "
-        "the hits when there are any)",
+        "the plays when the trace names any, else the hits)",
     )
     score.add_argument("--json", type=Path, metavar="FILE", help="also write the numbers as JSON")
 

@@ -5,9 +5,10 @@ Wiring only: the trace is read by ``formats.trace_reader``, the measures are
 ``show.soundtrack.play_sounds`` sounds them (the plays named in the trace's header, loaded
 again). This module picks the music, the grid anchors and the actions, and reports.
 
-- **music**: a replay's (or a live run's) mapped hits, the hit lines with a command, at the
-  time they sounded; else the plays' beat tracks. ``music="plays"`` or ``"hits"`` asks for
-  one; ``"auto"`` takes the hits when there are any.
+- **music**: a play run's beat tracks (the header names its plays); else a replay's (or a
+  live run's) mapped hits, the hit lines with a command, at the time they sounded.
+  ``music="plays"`` or ``"hits"`` asks for one; ``"auto"`` takes the plays when the header
+  names any (keys pressed in a play's window are not its music).
 - **the grid**: sixteenth lines at each action's own ``tempo_bpm``, through the latest grid
   anchor before its accent: the start of each play, the ``grid_t`` of every hit, and 0.
 """
@@ -179,7 +180,7 @@ def score_run(run: RunTrace, music: str = "auto") -> Score:
     plays = header_plays(run)
     settings = run_settings(run, plays)
     hit_times = np.array([h.t for h in run.hits if h.command is not None])
-    use = ("hits" if hit_times.size else "plays") if music == "auto" else music
+    use = ("plays" if plays else "hits") if music == "auto" else music
     if use == "plays" and not plays:
         raise TraceError(str(run.path), "", "it names no plays (a replay: score its hits)")
     first, last = float(run.times[0]), float(run.times[-1])

@@ -17,6 +17,8 @@ from rhycap_live.core.body import INDEX, JOINTS
 from rhycap_live.core.conductor import HitRecord
 from rhycap_live.core.director import ActionRecord, Dancer
 from rhycap_live.formats import trace
+from rhycap_live.formats.bundled import PLAY, bundled_file
+from rhycap_live.formats.play import load_play
 from rhycap_live.formats.trace_reader import TraceError, read_run
 from rhycap_live.scoring import score_run, score_trace
 
@@ -48,11 +50,12 @@ def _write(
     slide: float = 0.0,
     clamped_frames: tuple[int, ...] = (),
     actions: tuple[ActionRecord, ...] = (),
+    header: dict[str, object] | None = None,
 ) -> Path:
     """A trace of :func:`_frames`, with mapped hits at ``hits`` seconds (before the frame
     they fall before), the clamped frames flagged and the action lines before frame 0."""
     t, pos = _frames(slide)
-    lines = [trace.header_line(FPS, DANCERS, {"tail_distance": 0.78})]
+    lines = [trace.header_line(FPS, DANCERS, {"tail_distance": 0.78, **(header or {})})]
     lines += [trace.action_line(a) for a in actions]
     pending = sorted(hits)
     facing = np.tile([0.0, 1.0], (2, 1))
@@ -191,6 +194,22 @@ def test_bad_traces_are_named_by_file_and_line(
     message = str(err.value)
     assert message.startswith(f"{bad}: {where + ': ' if where else ''}"), message
     assert says in message
+
+
+def test_the_plays_are_the_music_of_a_run_that_names_them(tmp_path: Path) -> None:
+    sneaking = bundled_file(PLAY, "sneaking_lion")
+    play = load_play(sneaking)
+    named = {"plays": [{"title": play.title, "source": str(sneaking),
+                        "tempo_bpm": play.tempo_bpm, "columns": play.columns}]}  # fmt: skip
+    path = _write(tmp_path / "p.jsonl", hits=[0.5, 1.0], header=named)
+    on_plays = score_trace(path)
+    step = 60.0 / (4 * play.tempo_bpm)
+    columns = {h.column for hits in play.beats.values() for h in hits if h.column * step <= SECONDS}
+    assert on_plays.music == "plays" and on_plays.music_beats == len(columns)
+    assert score_trace(path, "hits").music_beats == 2
+    named["plays"][0]["columns"] = 32
+    with pytest.raises(TraceError, match="has changed since the run"):
+        score_trace(_write(tmp_path / "q.jsonl", header=named))
 
 
 def test_not_utf8_and_missing_files(tmp_path: Path) -> None:
