@@ -241,7 +241,8 @@ def _accents(run: RunTrace, anchors: Array) -> tuple[int, int, int]:
         start, end, timing, tempo = np.array(rows).T
         when = score.accent_times(shape, start, end, timing)
         inside = when <= run.times[-1] + 1e-9
-        d = score.grid_distances(when[inside], 15.0 / tempo[inside], grid)
+        sixteenth = np.array([sixteenth_seconds(bpm) for bpm in tempo[inside]])
+        d = score.grid_distances(when[inside], sixteenth, grid)
         total += int(inside.sum())
         on_grid += int(np.sum(d <= score.GRID_TOLERANCE_S + 1e-9))
     return total, on_grid, unknown
