@@ -22,6 +22,7 @@ from .core.commands import (
 )
 from .core.conductor import Conductor, HitRecord
 from .core.director import Director, Frame, LionStart, default_starts
+from .core.latency import InputLatency
 from .core.mapping import Mapping
 from .core.navigation import Navigator
 from .core.planner import Planner
@@ -59,6 +60,12 @@ class RunOptions:
     #: ``--osc-out`` targets (``osc.out.Target``), and ``--osc-rate``: places a second.
     osc_out: tuple[Target, ...] = ()
     osc_rate: float = DEFAULT_RATE
+    #: Latency (``formats.settings``): hits stamped this much earlier (``--midi-offset``);
+    #: a window shows its frames this much early (``--av-offset``) and sounds them this
+    #: much early (``--audio-offset``; None: as the picture). Seconds.
+    midi_offset_s: float = 0.0
+    av_offset_s: float = 0.0
+    audio_offset_s: float | None = None
 
 
 def load_plays(paths: list[Path]) -> list[Play]:
@@ -129,6 +136,8 @@ class Show:
         settings: the run's tempo, exaggeration and timing overrides.
         clock: the run's wall clock (live: the one the ports stamp on); None lets a
             windowed view bring its own, started with the first frame.
+        sound_lead_s: how much sooner than its frame the window sounds a hit, seconds
+            (``--audio-offset`` less ``--av-offset``).
     """
 
     director: Director
@@ -141,6 +150,7 @@ class Show:
     ports: Callable[[], list[tuple[str, str]]] = list
     settings: PlaySettings = field(default_factory=PlaySettings)
     clock: Clock | None = None
+    sound_lead_s: float = 0.0
 
 
 class View(Protocol):
@@ -174,6 +184,10 @@ def assemble(
     ``seconds`` (None: until stopped)."""
     director = show.director
     summary = RunSummary(trace=options.trace, profile=Profile() if options.profile else None)
+    if options.audio_offset_s is not None:  # the view's sound, against its picture
+        show.sound_lead_s = options.audio_offset_s - options.av_offset_s
+    if options.midi_offset_s:
+        header = {**header, "midi_offset_ms": round(1000.0 * options.midi_offset_s, 3)}
     made: list[SinkFactory] = []
     opened: list[Any] = []  # the view, once the loop has opened it (its clock, the window's)
     if view is not None:
@@ -202,7 +216,16 @@ def assemble(
             return OscOut(targets, conductor, run_unix_time(clock), rate)
 
         made.append(osc_out)
-    return Run(director, source, options.fps, seconds, made, show.clock, summary=summary)
+    return Run(
+        director,
+        source,
+        options.fps,
+        seconds,
+        made,
+        show.clock,
+        summary=summary,
+        present_ahead_s=options.av_offset_s,
+    )
 
 
 def run_plays(
@@ -275,7 +298,9 @@ def replay(
         ports=lambda: [(Path(recording.source).name, "replaying")],
         settings=options.settings,
     )
-    source = Source(conductor, FileEvents(recording))
+    source = Source(
+        conductor, FileEvents(recording), latency=InputLatency(options.midi_offset_s, mapping)
+    )
     summary = run_frames(
         assemble(show, source, options, header, view, stage=stage, seconds=run_for)
     )

@@ -92,7 +92,8 @@ def _add_api_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_run_options(p: argparse.ArgumentParser) -> None:
+def _add_run_options(p: argparse.ArgumentParser, midi: bool = True) -> None:
+    """The options of a run; ``midi``: it reads MIDI (replay, live), so it may offset it."""
     p.add_argument(
         "--tempo",
         type=_number("--tempo", 0, 400, True),
@@ -170,6 +171,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         metavar="HZ",
         help="the lions' places sent this many times a second (default 30)",
     )
+    _add_latency_options(p, midi)
     p.add_argument(
         "--profile",
         action="store_true",
@@ -201,6 +203,41 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     )
 
 
+def _add_latency_options(p: argparse.ArgumentParser, midi: bool) -> None:
+    """The latency offsets (docs/calibrate.md); ``midi``: the run reads MIDI."""
+    from .formats.settings import AV_LIMIT_MS, MIDI_LIMIT_MS
+
+    av = _number("--av-offset", -AV_LIMIT_MS, AV_LIMIT_MS)
+    p.add_argument(
+        "--av-offset",
+        type=av,
+        metavar="MS",
+        help="the window shows (and sounds) each frame MS ms early, for the display's and "
+        "sound's lag (negative: late; default: the settings file's, else 0)",
+    )
+    p.add_argument(
+        "--audio-offset",
+        type=_number("--audio-offset", -AV_LIMIT_MS, AV_LIMIT_MS),
+        metavar="MS",
+        help="the window's sound MS ms early on its own (default: as --av-offset)",
+    )
+    if midi:
+        p.add_argument(
+            "--midi-offset",
+            type=_number("--midi-offset", 0, MIDI_LIMIT_MS),
+            metavar="MS",
+            help="every port's hits arrive MS ms late: they count that much earlier (a "
+            "mapping's route may say its own; default: the settings file's, else 0)",
+        )
+    p.add_argument(
+        "--settings",
+        type=Path,
+        metavar="FILE.toml",
+        help="the settings file with the offsets (default: ~/.config/rhycap-live/"
+        "settings.toml, read by live and window runs)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="A drum kit leads a Chinese lion dance (RhyCAP).")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
@@ -214,7 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="play scripts, in order: files or bundled names (sneaking_lion)",
     )
-    _add_run_options(play)
+    _add_run_options(play, midi=False)
 
     replay = sub.add_parser("replay", help="replay a recorded MIDI session (.mid)")
     replay.add_argument(
@@ -370,8 +407,17 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     window is closed."""
     from .app import RunOptions
     from .formats.bundled import STAGE, resolve
+    from .formats.settings import offsets_of
     from .formats.stage import load_stage
 
+    offsets = offsets_of(
+        args.settings,
+        ViewRequest.of(args).window or args.command == "live",
+        args.command == "live",
+        args.av_offset,
+        args.audio_offset,
+        getattr(args, "midi_offset", None),
+    )
     return RunOptions(
         settings=PlaySettings(
             tempo_bpm=args.tempo, ex=args.ex, timing=args.timing, accent=args.accent
@@ -386,6 +432,9 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         profile=args.profile,
         osc_out=tuple(args.osc_out),
         osc_rate=args.osc_rate,
+        midi_offset_s=offsets.midi_s,
+        av_offset_s=offsets.av_s,
+        audio_offset_s=offsets.audio_s,
     )
 
 

@@ -330,13 +330,15 @@ def accent_kind(binding: Binding) -> str:
 class Route:
     """Events from a port (case-insensitive substring of its name) and/or a channel (1-16)
     go to lion ``lion``; ``notes`` and ``controls`` are bindings only for those events.
-    A route with neither port nor channel matches every event."""
+    A route with neither port nor channel matches every event. ``midi_offset_s``: how late
+    its events arrive, seconds (a slow USB kit; None: the run's ``--midi-offset``)."""
 
     port: str | None = None
     channel: int | None = None
     lion: int = 0
     notes: dict[int, Binding] = field(default_factory=dict)
     controls: dict[int, Binding] = field(default_factory=dict)
+    midi_offset_s: float | None = None
 
     def matches(self, event: MidiEvent) -> bool:
         if self.port is not None and self.port.casefold() not in event.port.casefold():
@@ -392,6 +394,12 @@ class Mapping:
         """The lion ``event`` drives: that of the most specific route it matches, else 0."""
         routes = self._matching(event)
         return routes[0].lion if routes else 0
+
+    def midi_offset(self, event: MidiEvent) -> float | None:
+        """How late ``event`` arrived, seconds, as the most specific matching route that
+        says (``midi_offset_ms``) gives it; None when none does."""
+        offsets = [r.midi_offset_s for r in self._matching(event) if r.midi_offset_s is not None]
+        return offsets[0] if offsets else None
 
     def note(self, event: MidiEvent) -> Binding | None:
         """The binding a note-on triggers (None for anything else, a note-off included):

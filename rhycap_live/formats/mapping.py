@@ -17,6 +17,7 @@ A mapping is a TOML file (the format is documented in ``mappings/README.md``)::
     port    = "TD-17"                      # a substring of the port's name, any case
     channel = 10                           # 1-16
     lion    = 1                            # default 0
+    midi_offset_ms = 12                    # its hits arrive 12 ms late (a slow USB kit)
     [route.notes]                          # bindings for this route's events only
     38 = "gesture 4"
     [drums_out]                            # the notes that sound a play's beat tracks
@@ -60,6 +61,7 @@ from rhycap_live.core.mapping import (
 from rhycap_live.core.script import BEAT_TRACKS
 from rhycap_live.formats import bundled, play
 from rhycap_live.formats.errors import MappingError, PlayError
+from rhycap_live.formats.settings import MIDI_LIMIT_MS
 
 __all__ = [
     "DEFAULT_MAPPING",
@@ -74,7 +76,7 @@ __all__ = [
 DEFAULT_MAPPING = "general_midi"
 
 TOP_KEYS = ("name", "reference", "curve", "curves", "notes", "controls", "route", "drums_out")
-ROUTE_KEYS = ("port", "channel", "lion", "notes", "controls")
+ROUTE_KEYS = ("port", "channel", "lion", "midi_offset_ms", "notes", "controls")
 DRUMS_OUT_KEYS = (*BEAT_TRACKS, "channel")
 PAD_KEYS = ("command", "accent", "accent_kind")  # a note bound as an inline table
 TABLES = ("curves", "notes", "controls", "drums_out")
@@ -390,8 +392,22 @@ def _routes(table: MappingABC[str, Any], context: _Context) -> tuple[Route, ...]
         seen[match] = i
         notes = _bindings(item, "notes", "note", context, prefix)
         controls = _bindings(item, "controls", "control", context, prefix)
-        routes.append(Route(port, channel, lion, notes, controls))
+        offset = _midi_offset(item, at, f"{prefix}.midi_offset_ms")
+        routes.append(Route(port, channel, lion, notes, controls, offset))
     return tuple(routes)
+
+
+def _midi_offset(item: MappingABC[str, Any], at: _Places, where: str) -> float | None:
+    """A route's ``midi_offset_ms`` in seconds (None when it has none)."""
+    if "midi_offset_ms" not in item:
+        return None
+    value = item["midi_offset_ms"]
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise at.error(where, f"must be a number of milliseconds, found {play.type_name(value)}")
+    if not math.isfinite(value) or not 0.0 <= value <= MIDI_LIMIT_MS:
+        reason = f"must be in 0..{MIDI_LIMIT_MS:g} ms (a port cannot deliver early), found {value}"
+        raise at.error(where, reason)
+    return float(value) / 1000.0
 
 
 def _drums_out(table: MappingABC[str, Any], at: _Places) -> tuple[dict[str, int], int]:

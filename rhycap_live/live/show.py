@@ -31,6 +31,7 @@ from ..app import (
     resolve_stage,
 )
 from ..core.commands import PlaySettings
+from ..core.latency import InputLatency
 from ..core.mapping import Mapping
 from ..core.play_cursor import PlayCursor
 from ..core.script import Play
@@ -132,7 +133,8 @@ def run_live(
     }
     with contextlib.ExitStack() as stack:
         inputs = opener(stack, clock)
-        source = Source(conductor, PortEvents(inputs), cursor)
+        latency = InputLatency(options.midi_offset_s, mapping)
+        source = Source(conductor, PortEvents(inputs), cursor, latency)
         sinks: list[SinkFactory] = []
         if live.record is not None:
             record = live.record

@@ -92,3 +92,27 @@ class WallClock:
         wait = t - self.now()
         if wait > 0:
             self.sleep(wait)
+
+
+class AheadClock:
+    """Run time ``ahead_s`` seconds ahead of another wall clock (``--av-offset``): the loop
+    makes each frame ``ahead_s`` before its time, so the window shows (and sounds) it that
+    much early and it reaches the drummer, through a display that lags by as much, on
+    time. The ports keep stamping on the clock underneath: a hit keeps its time, and the
+    frame it is handed over in is the first made after it came. A negative ``ahead_s``
+    makes the frames that much late (a hit then waits for its frame, as in a replay)."""
+
+    wall = True
+
+    def __init__(self, clock: Clock, ahead_s: float) -> None:
+        self.clock = clock
+        self.ahead_s = ahead_s
+
+    def start(self) -> None:
+        self.clock.start()
+
+    def now(self) -> float:
+        return self.clock.now() + self.ahead_s
+
+    def wait(self, t: float) -> None:
+        self.clock.wait(t - self.ahead_s)

@@ -30,7 +30,7 @@ from time import perf_counter
 from ..core.conductor import HitRecord
 from ..core.director import Director, Frame
 from ..core.planner import Planner
-from .clock import Clock, FileClock
+from .clock import AheadClock, Clock, FileClock
 from .plan_worker import PlanWorker
 from .pose_worker import PoseWorker
 from .profile import Profile
@@ -148,6 +148,9 @@ class Run:
         pose_worker: on the wall clock, have each frame's poses solved in a second process
             (``run.pose_worker``), asked in the wait before the frame, rather than in the
             show's. Either gives the same frames, bit for bit.
+        present_ahead_s: ``--av-offset``: with a display on the wall clock, make each frame
+            this much before its time (``run.clock.AheadClock``), so the picture reaches
+            a drummer behind a lagging display on time; seconds, negative: late.
     """
 
     director: Director
@@ -161,6 +164,7 @@ class Run:
     ahead: Callable[[], Callable[[], bool]] | None = None
     plan_worker: bool = True
     pose_worker: bool = True
+    present_ahead_s: float = 0.0
 
 
 def _name(sink: Sink) -> str:
@@ -183,6 +187,9 @@ def run_frames(run: Run) -> RunSummary:
         names = [f"sink {_name(s)}" for s in sinks]
         display = next((s for s in sinks if isinstance(s, Display)), None)
         clock = run.clock or getattr(display, "clock", None) or FileClock()
+        wall_clock = clock
+        if display is not None and clock.wall and run.present_ahead_s:
+            clock = AheadClock(clock, run.present_ahead_s)
         if frames is None and not clock.wall:
             raise ValueError("a run on file time needs a length (seconds)")
 
@@ -312,7 +319,7 @@ def run_frames(run: Run) -> RunSummary:
                         if source.listen() and clock.now() < k / fps - AHEAD_MARGIN_S:
                             accents_ahead(k / fps)
                 clock.wait(k / fps)
-        summary.wall_seconds = clock.now() if clock.wall else None
+        summary.wall_seconds = wall_clock.now() if clock.wall else None
         if poses is not None:
             summary.worker_poses = poses.answered
     return summary

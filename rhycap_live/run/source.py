@@ -18,6 +18,7 @@ from ..core.commands import AccentCommand, Command
 from ..core.conductor import Conductor, HitRecord
 from ..core.director import Director
 from ..core.events import MidiEvent
+from ..core.latency import InputLatency
 from ..core.mapping import Mapping
 from ..core.play_cursor import PlayCursor
 from ..core.script import Play
@@ -139,18 +140,27 @@ def conductor_for(
 
 
 class Source:
-    """A conductor fed by ``events``, plus a play under the pads (``cursor``).
+    """A conductor fed by ``events``, plus a play under the pads (``cursor``); ``latency``
+    moves each event earlier by its port's latency before the conductor sees it (the frame
+    it is handed over in stays the one it came for).
 
     Attributes:
-        polled: the events handed over for the last frame (what a recorder keeps).
+        polled: the events handed over for the last frame, with their arrival stamps (what a
+            recorder keeps: replayed with the same latency, the recording gives the same
+            frames).
     """
 
     def __init__(
-        self, conductor: Conductor, events: Events = no_events, cursor: PlayCursor | None = None
+        self,
+        conductor: Conductor,
+        events: Events = no_events,
+        cursor: PlayCursor | None = None,
+        latency: InputLatency | None = None,
     ) -> None:
         self.conductor = conductor
         self.events = events
         self.cursor = cursor
+        self.latency = latency or InputLatency()
         self.polled: list[MidiEvent] = []
 
     def ahead(self, t: float) -> list[Command]:
@@ -174,7 +184,7 @@ class Source:
         ``Director.accents_ahead``."""
         if not isinstance(self.events, PortEvents):
             return []
-        return self.conductor.accents_coming(self.events.coming(t))
+        return self.conductor.accents_coming(self.latency.shift(self.events.coming(t)))
 
     def due(self, t: float) -> tuple[list[HitRecord], list[Command]]:
         """The hits that came by ``t`` (in arrival order) and the commands they bring due by
@@ -182,5 +192,6 @@ class Source:
         ``Director.prepare``), with what else came due since :meth:`ahead`."""
         conductor = self.conductor
         self.polled = self.events(t)
-        hits = [h for h in (conductor.feed(e) for e in self.polled) if h is not None]
+        fed = self.latency.shift(self.polled)
+        hits = [h for h in (conductor.feed(e) for e in fed) if h is not None]
         return hits, self.ahead(t)

@@ -37,7 +37,10 @@ class WindowAudio:
     synthesised once and kept as a static source.
     """
 
-    def __init__(self, sounds: list[Sound]) -> None:
+    def __init__(self, sounds: list[Sound], lead_s: float = 0.0) -> None:
+        #: How much sooner than its frame a sound starts, seconds (``--audio-offset`` less
+        #: ``--av-offset``: a sound card that lags more than the display; negative: later).
+        self.lead_s = lead_s
         self.sounds = sorted(sounds, key=lambda s: s.t)
         self.cursor = 0
         self.enabled = False
@@ -57,7 +60,9 @@ class WindowAudio:
         self.enabled = bool(self.sounds)
 
     def play_until(self, t: float) -> None:
-        """Start every sound due by ``t`` seconds of run time (those long past are skipped)."""
+        """Start every sound due by ``t`` seconds of run time, ``lead_s`` ahead (those long
+        past are skipped)."""
+        t += self.lead_s
         while self.cursor < len(self.sounds) and self.sounds[self.cursor].t <= t:
             sound = self.sounds[self.cursor]
             self.cursor += 1

@@ -105,7 +105,7 @@ class ShowWindow:
         except pyglet.window.NoSuchConfigException:  # take what the display offers
             self.window = pyglet.window.Window(size[0], size[1], "rhycap-live", **options)
         self.watch = Watch(show.director, show.conductor, show.ports)
-        self.audio = WindowAudio(sounds_of(show))
+        self.audio = WindowAudio(sounds_of(show), show.sound_lead_s)
         if self.audio.reason and self.audio.sounds:
             self.watch.say(0.0, self.audio.reason)
         fb = self.window.get_framebuffer_size()
