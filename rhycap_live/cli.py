@@ -58,6 +58,21 @@ def _number(name: str, low: float, high: float, low_open: bool = False):  # type
     return parse
 
 
+def _whole(name: str, low: int, high: int):  # type: ignore[no-untyped-def]
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{name} must be a whole number, got {text!r}"
+            ) from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{name} must be {low}-{high}, got {value}")
+        return value
+
+    return parse
+
+
 def _point(text: str) -> tuple[float, float]:
     parts = text.split(",")
     try:
@@ -238,6 +253,77 @@ def _add_latency_options(p: argparse.ArgumentParser, midi: bool) -> None:
     )
 
 
+def _add_calibrate(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    from .formats.settings import MIDI_LIMIT_MS
+
+    cal = sub.add_parser(
+        "calibrate",
+        help="measure how late the picture and the sound reach you: hit a pad with flashes, "
+        "then clicks; the offsets go to the settings file (docs/calibrate.md)",
+    )
+    pad = cal.add_mutually_exclusive_group(required=True)
+    pad.add_argument("--port", metavar="NAME", help="the pad's input port")
+    pad.add_argument("--virtual", metavar="NAME", help="create a virtual input port NAME")
+    _add_api_option(cal)
+    cal.add_argument(
+        "--tempo",
+        type=_number("--tempo", 30, 240),
+        default=100.0,
+        metavar="BPM",
+        help="the beat (default 100)",
+    )
+    cal.add_argument(
+        "--beats",
+        type=_whole("--beats", 4, 128),
+        default=16,
+        metavar="N",
+        help="beats that count in each phase, 4-128 (default 16)",
+    )
+    cal.add_argument(
+        "--count-in",
+        type=_whole("--count-in", 0, 16),
+        default=4,
+        metavar="N",
+        help="beats to lock in before each phase counts, 0-16 (default 4)",
+    )
+    cal.add_argument(
+        "--only", choices=("flash", "click"), help="one phase only (default: flashes, then clicks)"
+    )
+    cal.add_argument(
+        "--midi-offset",
+        type=_number("--midi-offset", 0, MIDI_LIMIT_MS),
+        metavar="MS",
+        help="the kit's own latency if known: taken off the hits "
+        "and written too (default: the settings file's, else 0)",
+    )
+    cal.add_argument(
+        "--settings",
+        type=Path,
+        metavar="FILE.toml",
+        help="the settings file to write (default: ~/.config/rhycap-live/settings.toml)",
+    )
+    cal.add_argument("--no-write", action="store_true", help="report only; write nothing")
+    cal.add_argument(
+        "--headless",
+        action="store_true",
+        help="no window: no flashes, no clicks (a test rig plays the pad against the schedule)",
+    )
+    cal.add_argument(
+        "--click-wav",
+        type=Path,
+        metavar="FILE.wav",
+        help="also write the clicks as a WAV (sample 0 at the clock's origin)",
+    )
+    cal.add_argument(
+        "--size",
+        type=_size,
+        default=(960, 540),
+        metavar="WxH",
+        help="the window's size (default 960x540)",
+    )
+    cal.add_argument("--fullscreen", action="store_true", help="open the window full screen")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog=PROG, description="A drum kit leads a Chinese lion dance (RhyCAP).")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
@@ -329,6 +415,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="seconds to wait for each pad before skipping it",
     )
     _add_api_option(learn)
+
+    _add_calibrate(sub)
 
     recover = sub.add_parser("recover", help="rebuild a recording from its journal after a crash")
     recover.add_argument("file", type=Path, metavar="FILE.mid", help="the recording (.mid)")
@@ -638,6 +726,66 @@ def cmd_learn(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    import contextlib
+    from dataclasses import replace
+
+    from .core.calibration import PHASES, schedule
+    from .formats.settings import default_path, load_settings
+    from .live.calibrate import MIN_HITS, conclude, listen
+    from .live.ports import PortInput, pick_api
+    from .live.show import _Stop
+    from .run.clock import WallClock
+    from .show.clicks import click_track, write_wav
+
+    path = args.settings or default_path()
+    old = load_settings(path, required=args.settings is not None)
+    if args.midi_offset is not None:
+        old = replace(old, midi_offset_ms=args.midi_offset)
+    phases = schedule(args.tempo, args.beats, args.count_in, (args.only,) if args.only else PHASES)
+    if args.click_wav is not None:
+        write_wav(args.click_wav, click_track(phases))
+    _, api = pick_api(args.midi_api)
+    clock = WallClock()
+    with contextlib.ExitStack() as stack:
+        view = None
+        if not args.headless:
+            view = _calibrate_view(phases, args.size, args.fullscreen)
+            stack.callback(view.close)
+        name = args.port or args.virtual
+        port = PortInput(api, name, clock, virtual=args.virtual is not None)
+        stack.callback(port.close)
+        clock.start()
+        kinds = " then ".join(f"{p.kind}es" if p.kind == "flash" else f"{p.kind}s" for p in phases)
+        print(f"calibrate: {kinds} at {args.tempo:g} BPM on port {port.status.name} "
+              f"({port.status.state}): {args.count_in} beats to lock in, then {args.beats} "
+              f"that count; the clock's origin is monotonic {clock.origin:.6f} s",
+              flush=True)  # fmt: skip
+        stop = stack.enter_context(_Stop())
+        hits = listen(
+            port, clock, phases, view, (old.midi_offset_ms or 0.0) / 1000.0, stop.requested
+        )
+    outcome = conclude(phases, hits, old, None if args.no_write else path)
+    print("\n".join(outcome.lines))
+    if args.click_wav is not None:
+        print(f"clicks: {args.click_wav}")
+    return 0 if any(r.count >= MIN_HITS for r in outcome.results) else 1
+
+
+def _calibrate_view(phases, size: tuple[int, int], fullscreen: bool):  # type: ignore[no-untyped-def]
+    from .show.gl_setup import display_available, use_headless
+
+    if not display_available():
+        raise ArgumentError(
+            "calibrate", "", "no display for the flashes (DISPLAY is not set): run it where "
+            "the show's window will be, or --headless to test a rig"
+        )  # fmt: skip
+    use_headless(False)
+    from .show.calibrate_view import CalibrateView
+
+    return CalibrateView(phases, size, fullscreen)
+
+
 def cmd_plot(args: argparse.Namespace) -> int:
     import json
 
@@ -734,6 +882,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "live": cmd_live,
         "recover": cmd_recover,
         "learn": cmd_learn,
+        "calibrate": cmd_calibrate,
         "plot": cmd_plot,
         "demo": cmd_demo,
         "bench": cmd_bench,

@@ -600,7 +600,8 @@ def test_a_file_that_is_not_utf8_is_a_mapping_error(tmp_path: Path) -> None:
         (
             GOOD + "[[route]]\nlions = 1\n",
             "[[route]] 1",
-            "unknown key 'lions' (allowed: port, channel, lion, midi_offset_ms, [notes], [controls])",
+            "unknown key 'lions' (allowed: port, channel, lion, midi_offset_ms, [notes], "
+            "[controls])",
         ),
         (GOOD + "[[route]]\nport = 5\n", "[[route]] 1.port", "must be a string, found an integer"),
         (GOOD + "[[route]]\nport = ''\n", "[[route]] 1.port", "must not be empty"),
