@@ -739,7 +739,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from .show.clicks import click_track, write_wav
 
     path = args.settings or default_path()
-    old = load_settings(path, required=args.settings is not None)
+    old = load_settings(path, required=False)  # calibrate makes the file
     if args.midi_offset is not None:
         old = replace(old, midi_offset_ms=args.midi_offset)
     phases = schedule(args.tempo, args.beats, args.count_in, (args.only,) if args.only else PHASES)
@@ -752,6 +752,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         if not args.headless:
             view = _calibrate_view(phases, args.size, args.fullscreen)
             stack.callback(view.close)
+            if view.audio.sounds and not view.audio.enabled:
+                print("note: no sound device here: the clicks are silent", flush=True)
         name = args.port or args.virtual
         port = PortInput(api, name, clock, virtual=args.virtual is not None)
         stack.callback(port.close)
