@@ -121,12 +121,7 @@ class CalibrateView:
 
     def screenshot(self, path: Path | None = None) -> np.ndarray:
         """The picture as last drawn (``(height, width, 3)`` uint8), saved as PNG if asked."""
-        image = self.target.read()
-        if path is not None:
-            from PIL import Image
-
-            Image.fromarray(image).save(path)
-        return image
+        return self.target.screenshot(path)
 
     def close(self) -> None:
         self.target.delete()

@@ -9,6 +9,7 @@ columns (OpenGL's order).
 from __future__ import annotations
 
 import ctypes
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -226,6 +227,15 @@ class OffscreenTarget:
         gl.glReadPixels(0, 0, w, h, gl.GL_RGBA, gl.GL_UNSIGNED_BYTE, out.ctypes.data)
         gl.glBindFramebuffer(gl.GL_FRAMEBUFFER, 0)
         return np.ascontiguousarray(out[::-1, :, :3])
+
+    def screenshot(self, path: Path | None = None) -> NDArray[np.uint8]:
+        """The finished image (as ``read``), saved as PNG at ``path`` if given."""
+        image = self.read()
+        if path is not None:
+            from PIL import Image
+
+            Image.fromarray(image).save(path)
+        return image
 
     def blit_to_screen(self) -> None:
         """Copy the (resolved) picture into the window's own framebuffer."""
