@@ -758,6 +758,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         port = PortInput(api, name, clock, virtual=args.virtual is not None)
         stack.callback(port.close)
         clock.start()
+        if port.status.state == "waiting":
+            print(f"note: no port matches {name} yet (see rhycap-live ports): it is opened "
+                  "when it appears", flush=True)  # fmt: skip
         kinds = " then ".join(f"{p.kind}es" if p.kind == "flash" else f"{p.kind}s" for p in phases)
         print(f"calibrate: {kinds} at {args.tempo:g} BPM on port {port.status.name} "
               f"({port.status.state}): {args.count_in} beats to lock in, then {args.beats} "

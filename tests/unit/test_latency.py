@@ -216,3 +216,11 @@ def test_a_display_gets_each_frame_its_offset_early_and_hits_keep_their_stamps(
     hits = [line["t"] for line in lines(trace) if line["type"] == "hit"]
     sent = [t for t, raw in SENDS if raw[0] == 0x99 and t <= 3.0]
     assert hits == pytest.approx(sent)
+
+
+def test_the_documented_settings_file_loads(tmp_path: Path) -> None:
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "calibrate.md").read_text()
+    example = doc.split("```toml\n", 1)[1].split("```", 1)[0]
+    path = tmp_path / "settings.toml"
+    path.write_text(example)
+    assert load_settings(path, required=True) == Settings(31.7, 12.9, 0.0)
