@@ -30,8 +30,8 @@ REPO = Path(__file__).resolve().parents[2]
 BPM, BEATS, COUNT_IN = 120.0, 16, 2
 #: The rig's offsets against the flashes and the clicks (mean, sd), seconds.
 FLASH, CLICK = (0.030, 0.005), (0.012, 0.003)
-#: One JACK period (64 frames at 48 kHz) each way and the rig's own wake-up: how far the
-#: means found may be from those played, seconds; and the spreads.
+#: How far the means found may be from those played, and the spreads, seconds: a JACK
+#: period (64 frames at 48 kHz, 1.3 ms) from the rig's port to the show's, and the stamps.
 MEAN_TOLERANCE, SD_TOLERANCE = 0.003, 0.002
 
 
@@ -68,19 +68,20 @@ def test_calibrate_finds_the_offsets_played_and_writes_them(
     out = open_sender("rhy-pad")
     rng = np.random.default_rng(11)
     flashes, clicks = schedule(BPM, BEATS, COUNT_IN)
-    played: dict[str, list[float]] = {"flash": [], "click": []}
-    sends: list[float] = []
+    sends: list[tuple[float, str | None, float]] = []  # (when, phase counted, its beat)
     for phase, (mean, sd) in ((flashes, FLASH), (clicks, CLICK)):
         for k, beat in enumerate(phase.times):
-            offset = float(mean + sd * rng.standard_normal())
-            sends.append(beat + offset)
-            if k >= COUNT_IN:
-                played[phase.kind].append(offset)
+            counted = phase.kind if k >= COUNT_IN else None
+            sends.append((beat + float(mean + sd * rng.standard_normal()), counted, beat))
     outlier = clicks.counted[5] + 0.4 * clicks.period_s  # well off any click: ignored
-    sends = sorted([*sends, outlier])
-    for at in sends:
+    sends.append((outlier, None, 0.0))
+    # what was played: each note's offset as sent (a busy machine may wake the rig late)
+    played: dict[str, list[float]] = {"flash": [], "click": []}
+    for at, counted, beat in sorted(sends):
         sleep_until(origin + at)
         out.send_message([0x99, 38, 100])
+        if counted is not None:
+            played[counted].append(time.monotonic() - origin - beat)
     out.close_port()
     stdout, stderr = show.communicate(timeout=60)
     assert show.returncode == 0, stderr
