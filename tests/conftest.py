@@ -25,6 +25,20 @@ def _missing(reason: str) -> None:
     pytest.skip(reason)
 
 
+@pytest.fixture(scope="session", autouse=True)
+def config_home(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """No test reads or writes the real home's settings file (docs/calibrate.md):
+    XDG_CONFIG_HOME points into the session's temporary folder, for this process and the
+    commands it runs."""
+    saved = os.environ.get("XDG_CONFIG_HOME")
+    os.environ["XDG_CONFIG_HOME"] = str(tmp_path_factory.mktemp("config"))
+    yield os.environ["XDG_CONFIG_HOME"]
+    if saved is None:
+        del os.environ["XDG_CONFIG_HOME"]
+    else:
+        os.environ["XDG_CONFIG_HOME"] = saved
+
+
 @pytest.fixture(scope="session")
 def jack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
     """A JACK server with the dummy driver; yields the environment that selects it. It leaves

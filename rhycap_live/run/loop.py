@@ -14,6 +14,8 @@ wait, up to ``AHEAD_BUDGET_S``, goes to
 ``Director.work_ahead`` (the goals' plans and the next instant's steps, on a fork the
 instant's frame takes over): that too leaves every frame as it would be without it.
 When drawing is slow, draws are dropped, never frames, so the show keeps the drummer's time.
+With ``--av-offset`` a display's run goes that far ahead of the wall clock
+(``clock.AheadClock``): each frame is made and drawn early, the hits keep their stamps.
 """
 
 from __future__ import annotations
