@@ -58,21 +58,6 @@ def _number(name: str, low: float, high: float, low_open: bool = False):  # type
     return parse
 
 
-def _whole(name: str, low: int, high: int):  # type: ignore[no-untyped-def]
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(
-                f"{name} must be a whole number, got {text!r}"
-            ) from None
-        if not low <= value <= high:
-            raise argparse.ArgumentTypeError(f"{name} must be {low}-{high}, got {value}")
-        return value
-
-    return parse
-
-
 def _point(text: str) -> tuple[float, float]:
     parts = text.split(",")
     try:
@@ -109,6 +94,8 @@ def _add_api_option(p: argparse.ArgumentParser) -> None:
 
 def _add_run_options(p: argparse.ArgumentParser, midi: bool = True) -> None:
     """The options of a run; ``midi``: it reads MIDI (replay, live), so it may offset it."""
+    from .latency_cli import add_latency_options
+
     p.add_argument(
         "--tempo",
         type=_number("--tempo", 0, 400, True),
@@ -186,7 +173,7 @@ def _add_run_options(p: argparse.ArgumentParser, midi: bool = True) -> None:
         metavar="HZ",
         help="the lions' places sent this many times a second (default 30)",
     )
-    _add_latency_options(p, midi)
+    add_latency_options(p, midi)
     p.add_argument(
         "--profile",
         action="store_true",
@@ -218,113 +205,9 @@ def _add_run_options(p: argparse.ArgumentParser, midi: bool = True) -> None:
     )
 
 
-def _add_latency_options(p: argparse.ArgumentParser, midi: bool) -> None:
-    """The latency offsets (docs/calibrate.md); ``midi``: the run reads MIDI."""
-    from .formats.settings import AV_LIMIT_MS, MIDI_LIMIT_MS
-
-    av = _number("--av-offset", -AV_LIMIT_MS, AV_LIMIT_MS)
-    p.add_argument(
-        "--av-offset",
-        type=av,
-        metavar="MS",
-        help="the window shows (and sounds) each frame MS ms early, for the display's and "
-        "sound's lag (negative: late; default: the settings file's, else 0)",
-    )
-    p.add_argument(
-        "--audio-offset",
-        type=_number("--audio-offset", -AV_LIMIT_MS, AV_LIMIT_MS),
-        metavar="MS",
-        help="the window's sound MS ms early on its own (default: as --av-offset)",
-    )
-    if midi:
-        p.add_argument(
-            "--midi-offset",
-            type=_number("--midi-offset", 0, MIDI_LIMIT_MS),
-            metavar="MS",
-            help="every port's hits arrive MS ms late: they count that much earlier (a "
-            "mapping's route may say its own; default: the settings file's, else 0)",
-        )
-    p.add_argument(
-        "--settings",
-        type=Path,
-        metavar="FILE.toml",
-        help="the settings file with the offsets (default: ~/.config/rhycap-live/"
-        "settings.toml, read by live and window runs)",
-    )
-
-
-def _add_calibrate(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    from .formats.settings import MIDI_LIMIT_MS
-
-    cal = sub.add_parser(
-        "calibrate",
-        help="measure how late the picture and the sound reach you: hit a pad with flashes, "
-        "then clicks; the offsets go to the settings file (docs/calibrate.md)",
-    )
-    pad = cal.add_mutually_exclusive_group(required=True)
-    pad.add_argument("--port", metavar="NAME", help="the pad's input port")
-    pad.add_argument("--virtual", metavar="NAME", help="create a virtual input port NAME")
-    _add_api_option(cal)
-    cal.add_argument(
-        "--tempo",
-        type=_number("--tempo", 30, 240),
-        default=100.0,
-        metavar="BPM",
-        help="the beat (default 100)",
-    )
-    cal.add_argument(
-        "--beats",
-        type=_whole("--beats", 4, 128),
-        default=16,
-        metavar="N",
-        help="beats that count in each phase, 4-128 (default 16)",
-    )
-    cal.add_argument(
-        "--count-in",
-        type=_whole("--count-in", 0, 16),
-        default=4,
-        metavar="N",
-        help="beats to lock in before each phase counts, 0-16 (default 4)",
-    )
-    cal.add_argument(
-        "--only", choices=("flash", "click"), help="one phase only (default: flashes, then clicks)"
-    )
-    cal.add_argument(
-        "--midi-offset",
-        type=_number("--midi-offset", 0, MIDI_LIMIT_MS),
-        metavar="MS",
-        help="the kit's own latency if known: taken off the hits "
-        "and written too (default: the settings file's, else 0)",
-    )
-    cal.add_argument(
-        "--settings",
-        type=Path,
-        metavar="FILE.toml",
-        help="the settings file to write (default: ~/.config/rhycap-live/settings.toml)",
-    )
-    cal.add_argument("--no-write", action="store_true", help="report only; write nothing")
-    cal.add_argument(
-        "--headless",
-        action="store_true",
-        help="no window: no flashes, no clicks (a test rig plays the pad against the schedule)",
-    )
-    cal.add_argument(
-        "--click-wav",
-        type=Path,
-        metavar="FILE.wav",
-        help="also write the clicks as a WAV (sample 0 at the clock's origin)",
-    )
-    cal.add_argument(
-        "--size",
-        type=_size,
-        default=(960, 540),
-        metavar="WxH",
-        help="the window's size (default 960x540)",
-    )
-    cal.add_argument("--fullscreen", action="store_true", help="open the window full screen")
-
-
 def build_parser() -> argparse.ArgumentParser:
+    from .latency_cli import add_calibrate_parser
+
     parser = _Parser(prog=PROG, description="A drum kit leads a Chinese lion dance (RhyCAP).")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -416,7 +299,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_api_option(learn)
 
-    _add_calibrate(sub)
+    add_calibrate_parser(sub)
 
     recover = sub.add_parser("recover", help="rebuild a recording from its journal after a crash")
     recover.add_argument("file", type=Path, metavar="FILE.mid", help="the recording (.mid)")
@@ -726,71 +609,6 @@ def cmd_learn(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_calibrate(args: argparse.Namespace) -> int:
-    import contextlib
-    from dataclasses import replace
-
-    from .core.calibration import PHASES, schedule
-    from .formats.settings import default_path, load_settings
-    from .live.calibrate import MIN_HITS, conclude, listen
-    from .live.ports import PortInput, pick_api
-    from .live.show import _Stop
-    from .run.clock import WallClock
-    from .show.clicks import click_track, write_wav
-
-    path = args.settings or default_path()
-    old = load_settings(path, required=False)  # calibrate makes the file
-    if args.midi_offset is not None:
-        old = replace(old, midi_offset_ms=args.midi_offset)
-    phases = schedule(args.tempo, args.beats, args.count_in, (args.only,) if args.only else PHASES)
-    if args.click_wav is not None:
-        write_wav(args.click_wav, click_track(phases))
-    _, api = pick_api(args.midi_api)
-    clock = WallClock()
-    with contextlib.ExitStack() as stack:
-        view = None
-        if not args.headless:
-            view = _calibrate_view(phases, args.size, args.fullscreen)
-            stack.callback(view.close)
-            if view.audio.sounds and not view.audio.enabled:
-                print("note: no sound device here: the clicks are silent", flush=True)
-        name = args.port or args.virtual
-        port = PortInput(api, name, clock, virtual=args.virtual is not None)
-        stack.callback(port.close)
-        clock.start()
-        if port.status.state == "waiting":
-            print(f"note: no port matches {name} yet (see rhycap-live ports): it is opened "
-                  "when it appears", flush=True)  # fmt: skip
-        kinds = " then ".join(f"{p.kind}es" if p.kind == "flash" else f"{p.kind}s" for p in phases)
-        print(f"calibrate: {kinds} at {args.tempo:g} BPM on port {port.status.name} "
-              f"({port.status.state}): {args.count_in} beats to lock in, then {args.beats} "
-              f"that count; the clock's origin is monotonic {clock.origin:.6f} s",
-              flush=True)  # fmt: skip
-        stop = stack.enter_context(_Stop())
-        hits = listen(
-            port, clock, phases, view, (old.midi_offset_ms or 0.0) / 1000.0, stop.requested
-        )
-    outcome = conclude(phases, hits, old, None if args.no_write else path)
-    print("\n".join(outcome.lines))
-    if args.click_wav is not None:
-        print(f"clicks: {args.click_wav}")
-    return 0 if any(r.count >= MIN_HITS for r in outcome.results) else 1
-
-
-def _calibrate_view(phases, size: tuple[int, int], fullscreen: bool):  # type: ignore[no-untyped-def]
-    from .show.gl_setup import display_available, use_headless
-
-    if not display_available():
-        raise ArgumentError(
-            "calibrate", "", "no display for the flashes (DISPLAY is not set): run it where "
-            "the show's window will be, or --headless to test a rig"
-        )  # fmt: skip
-    use_headless(False)
-    from .show.calibrate_view import CalibrateView
-
-    return CalibrateView(phases, size, fullscreen)
-
-
 def cmd_plot(args: argparse.Namespace) -> int:
     import json
 
@@ -868,6 +686,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
         bench = importlib.import_module(f".bench.{args.rest[0]}", __package__)
         return int(bench.run(list(args.rest[1:])))
     return int(engine.run(list(args.rest)))
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from .latency_cli import cmd_calibrate as calibrate
+
+    return calibrate(args)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
