@@ -103,3 +103,62 @@ def test_the_calibration_window_flashes_white_on_each_beat(tmp_path: Path) -> No
     assert words.max() > 200  # the words: "Hit the pad with each flash: 2 of 4"
     assert view.state(flash.times[2] + 0.2) == (False, "Hit the pad with each flash: 2 of 4")
     assert view.state(click.times[0]) == (False, "Hit the pad with each click: count-in 1 of 1")
+
+
+def test_a_live_show_draws_its_offset_ahead_and_its_hits_keep_their_times(
+    jack: dict[str, str], tmp_path: Path
+) -> None:
+    """``live`` in the window over a real virtual port with ``--av-offset 80``: every kick
+    reaches the trace, none stamped before it was sent (not moved by the offset), and no
+    draw shows a frame more than 80 ms ahead of the wall clock."""
+    import json
+    import threading
+    import time
+
+    from jack_sender import open_sender
+
+    from rhycap_live.live.show import LiveOptions, run_live
+    from rhycap_live.show.window import ShowWindow
+
+    ahead = 0.08
+    drawn: list[tuple[float, float]] = []
+    origin: list[float] = []
+
+    class Noting(ShowWindow):
+        def present(self, now: float) -> bool:
+            did = super().present(now)
+            if did and self.drawn_t is not None:
+                drawn.append((self.clock.now(), self.drawn_t))
+            return did
+
+    def factory(show: Show) -> ShowWindow:
+        assert isinstance(show.clock, WallClock)
+        origin.append(show.clock.origin)
+        return Noting(show, (320, 200), visible=False, draw_rate=10.0)
+
+    sent: list[float] = []
+
+    def kicks() -> None:
+        out = open_sender("rhy-ahead-kit", client="rhycap-ahead-sender")
+        time.sleep(0.5)
+        for _ in range(4):
+            out.send_message([0x99, 36, 100])
+            sent.append(time.monotonic())
+            time.sleep(0.4)
+        out.close_port()
+
+    sender = threading.Thread(target=kicks)
+    sender.start()
+    trace = tmp_path / "live.jsonl"
+    options = RunOptions(seconds=3.5, trace=trace, av_offset_s=ahead)
+    live = LiveOptions(virtual=("rhy-ahead-kit",), midi_api="jack")
+    summary = run_live(default_mapping(), None, options, live, factory)
+    sender.join()
+    assert summary.hits == 4 and drawn
+    # never a frame beyond its offset ahead (how close to it depends on how busy the
+    # machine is: the hand-stepped tests above check that it gets there)
+    assert all(t <= wall + ahead + 1e-6 for wall, t in drawn)
+    # each kick at or after it was sent (a port stamps on arrival; the loop reading it late
+    # on a busy machine stamps it late, never early, and never the offset early)
+    hits = [json.loads(x)["t"] for x in trace.read_text().splitlines() if '"hit"' in x]
+    assert all(h >= s - origin[0] - 0.002 for h, s in zip(hits, sent, strict=True))
