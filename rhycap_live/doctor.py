@@ -308,6 +308,23 @@ def mappings_check() -> Check:
     return Check("mappings", OK, f"{len(names)} load: {', '.join(shown)}")
 
 
+def settings_check(env: dict[str, str] | None = None) -> Check:
+    """The settings file ``live`` reads (docs/calibrate.md): its offsets, none, or what is
+    wrong with it (the show would stop at once on it: missing)."""
+    from .formats.settings import KEYS, SettingsError, default_path, load_settings
+
+    path = default_path(env)
+    if not path.exists():
+        return Check("settings", OK, f"none at {path}: no offsets (rhycap-live calibrate)")
+    try:
+        settings = load_settings(path, required=True)
+    except SettingsError as err:
+        fix = "correct it, or remove it and run rhycap-live calibrate"
+        return Check("settings", MISSING, str(err), fix)
+    said = [f"{k} = {getattr(settings, k)}" for k in KEYS if getattr(settings, k) is not None]
+    return Check("settings", OK, f"{path}: {', '.join(said) or 'no offsets'}")
+
+
 def exit_status(checks: Sequence[Check]) -> int:
     """0 when the live show can run (nothing it needs is missing), else 1."""
     return 1 if any(c.status == MISSING for c in checks) else 0
@@ -474,6 +491,7 @@ def run_checks(
         audio_check(probes["audio"].answer(), machine),
         ffmpeg_check(ffmpeg),
         mappings_check(),
+        settings_check(),
     ]
 
 

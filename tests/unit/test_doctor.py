@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -203,3 +204,16 @@ def test_a_probe_that_hangs_is_cut_off_and_one_that_crashes_says_so() -> None:
     # their time ran out while the hung one was awaited: they finished, so they answer
     assert crash.answer()["error"].startswith("the probe exited with -6")
     assert quick.answer() == {"a": 1}
+
+
+def test_the_settings_file_is_read_as_the_show_reads_it(tmp_path: Path) -> None:
+    env = {"XDG_CONFIG_HOME": str(tmp_path)}
+    assert doctor.settings_check(env).status == OK  # none: no offsets
+    path = tmp_path / "rhycap-live" / "settings.toml"
+    path.parent.mkdir()
+    path.write_text("av_offset_ms = 31.5\n")
+    check = doctor.settings_check(env)
+    assert (check.status, check.detail) == (OK, f"{path}: av_offset_ms = 31.5")
+    path.write_text("av_offset_ms = 'late'\n")
+    check = doctor.settings_check(env)
+    assert check.status == MISSING and "line 1: av_offset_ms must be a number" in check.detail
