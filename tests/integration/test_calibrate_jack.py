@@ -11,17 +11,20 @@ from __future__ import annotations
 import itertools
 import json
 import re
+import shutil
 import subprocess
 import sys
 import time
 import wave
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import _missing
 from jack_sender import open_sender
 
-from rhycap_live.core.calibration import schedule
+from rhycap_live.core.calibration import Phase, schedule
 from rhycap_live.formats.settings import load_settings
 
 pytestmark = pytest.mark.integration
@@ -49,40 +52,67 @@ def sleep_until(monotonic: float) -> None:
         pass
 
 
-def test_calibrate_finds_the_offsets_played_and_writes_them(
-    jack: dict[str, str], tmp_path: Path
-) -> None:
-    env = home_env(jack, tmp_path)
-    wav = tmp_path / "clicks.wav"
+def start_calibrate(
+    env: dict[str, str], *args: str, prefix: Sequence[str] = ()
+) -> tuple[subprocess.Popen[str], float, str]:
+    """``calibrate ARGS`` on the virtual port rhy-pad: the process, its clock's origin
+    (monotonic seconds) and what it said up to it."""
     show = subprocess.Popen(
-        [sys.executable, "-m", "rhycap_live", "calibrate", "--headless", "--midi-api", "jack",
-         "--virtual", "rhy-pad", "--tempo", str(BPM), "--beats", str(BEATS),
-         "--count-in", str(COUNT_IN), "--click-wav", str(wav)],
+        [*prefix, sys.executable, "-m", "rhycap_live", "calibrate", "--midi-api", "jack",
+         "--virtual", "rhy-pad", *args],
         cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     assert show.stdout is not None
-    first = show.stdout.readline()
-    found = re.search(r"origin is monotonic ([0-9.]+) s", first)
-    assert found, first + show.stderr.read() if show.stderr else first
-    origin = float(found.group(1))
+    said = ""
+    while "origin is monotonic" not in said:
+        line = show.stdout.readline()
+        assert line, said + (show.stderr.read() if show.stderr else "")
+        said += line
+    found = re.search(r"origin is monotonic ([0-9.]+) s", said)
+    assert found, said
+    return show, float(found.group(1)), said
+
+
+def play_along(
+    origin: float,
+    phases: Sequence[Phase],
+    offsets: dict[str, tuple[float, float]],
+    extra: Sequence[float] = (),
+) -> dict[str, list[float]]:
+    """Hit the pad on every beat of ``phases`` at its phase's (mean, sd) offset, seeded, and
+    at the ``extra`` times; returns each counted hit's offset as it was sent."""
     out = open_sender("rhy-pad")
     rng = np.random.default_rng(11)
-    flashes, clicks = schedule(BPM, BEATS, COUNT_IN)
     sends: list[tuple[float, str | None, float]] = []  # (when, phase counted, its beat)
-    for phase, (mean, sd) in ((flashes, FLASH), (clicks, CLICK)):
+    for phase in phases:
+        mean, sd = offsets[phase.kind]
         for k, beat in enumerate(phase.times):
-            counted = phase.kind if k >= COUNT_IN else None
+            counted = phase.kind if k >= phase.count_in else None
             sends.append((beat + float(mean + sd * rng.standard_normal()), counted, beat))
-    outlier = clicks.counted[5] + 0.4 * clicks.period_s  # well off any click: ignored
-    sends.append((outlier, None, 0.0))
+    sends += [(t, None, 0.0) for t in extra]
     # what was played: each note's offset as sent (a busy machine may wake the rig late)
-    played: dict[str, list[float]] = {"flash": [], "click": []}
+    played: dict[str, list[float]] = {p.kind: [] for p in phases}
     for at, counted, beat in sorted(sends):
         sleep_until(origin + at)
         out.send_message([0x99, 38, 100])
         if counted is not None:
             played[counted].append(time.monotonic() - origin - beat)
     out.close_port()
+    return played
+
+
+def test_calibrate_finds_the_offsets_played_and_writes_them(
+    jack: dict[str, str], tmp_path: Path
+) -> None:
+    env = home_env(jack, tmp_path)
+    wav = tmp_path / "clicks.wav"
+    show, origin, first = start_calibrate(
+        env, "--headless", "--tempo", str(BPM), "--beats", str(BEATS),
+        "--count-in", str(COUNT_IN), "--click-wav", str(wav),
+    )  # fmt: skip
+    flashes, clicks = schedule(BPM, BEATS, COUNT_IN)
+    outlier = clicks.counted[5] + 0.4 * clicks.period_s  # well off any click: ignored
+    played = play_along(origin, (flashes, clicks), {"flash": FLASH, "click": CLICK}, [outlier])
     stdout, stderr = show.communicate(timeout=60)
     assert show.returncode == 0, stderr
     report = first + stdout
@@ -161,3 +191,24 @@ def test_live_with_settings_moves_each_hit_by_its_ports_offset(
     assert apart == pytest.approx([0.030] * 6, abs=0.008)
     gaps = [b - a for a, b in itertools.pairwise(by_port["rhy-fast"])]
     assert gaps == pytest.approx([0.3] * 5, abs=0.02)
+
+
+def test_calibrate_in_a_window_on_xvfb(jack: dict[str, str], tmp_path: Path) -> None:
+    """The window's way (flashes drawn on a real X server by llvmpipe): the report and the
+    file as headless; ``--settings`` names the file, made where it was not."""
+    if shutil.which("xvfb-run") is None or shutil.which("Xvfb") is None:
+        _missing("no Xvfb: install it with `apt-get install xvfb xauth` (make test does)")
+    xvfb = ["xvfb-run", "-a", "-s", "-screen 0 1280x720x24"]
+    settings = tmp_path / "made" / "settings.toml"
+    show, origin, _ = start_calibrate(
+        home_env(jack, tmp_path), "--only", "flash", "--tempo", "200", "--beats", "8",
+        "--count-in", "1", "--settings", str(settings), "--size", "320x180", prefix=xvfb,
+    )  # fmt: skip
+    (flashes,) = schedule(200.0, 8, 1, ("flash",))
+    played = play_along(origin, (flashes,), {"flash": FLASH})
+    stdout, stderr = show.communicate(timeout=60)
+    assert show.returncode == 0, stderr
+    assert "clicks:" not in stdout
+    written = load_settings(settings, True)
+    assert written.av_offset_ms == pytest.approx(1000 * np.mean(played["flash"]), abs=3.0)
+    assert written.audio_offset_ms is None
