@@ -6,10 +6,16 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .cli import _add_api_option, _number, _size
 from .formats.errors import ArgumentError
+
+if TYPE_CHECKING:
+    from .core.calibration import Phase
+    from .show.calibrate_view import CalibrateView
 
 
 def _whole(name: str, low: int, high: int):  # type: ignore[no-untyped-def]
@@ -134,6 +140,7 @@ def add_calibrate_parser(sub: argparse._SubParsersAction) -> None:  # type: igno
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
+    """``rhycap-live calibrate`` (docs/calibrate.md): 0 when a phase had enough hits."""
     import contextlib
     from dataclasses import replace
 
@@ -184,7 +191,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     return 0 if any(r.count >= MIN_HITS for r in outcome.results) else 1
 
 
-def _calibrate_view(phases, size: tuple[int, int], fullscreen: bool):  # type: ignore[no-untyped-def]
+def _calibrate_view(
+    phases: Sequence[Phase], size: tuple[int, int], fullscreen: bool
+) -> CalibrateView:
+    """The calibration's window (its GL opens here: after the arguments and the file)."""
     from .show.gl_setup import display_available, use_headless
 
     if not display_available():
