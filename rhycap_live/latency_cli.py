@@ -140,7 +140,8 @@ def add_calibrate_parser(sub: argparse._SubParsersAction) -> None:  # type: igno
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    """``rhycap-live calibrate`` (docs/calibrate.md): 0 when a phase had enough hits."""
+    """``rhycap-live calibrate`` (docs/calibrate.md): 0 when a phase had enough hits, 1
+    when none had, 2 when the settings file could not be written."""
     import contextlib
     from dataclasses import replace
 
@@ -188,6 +189,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     print("\n".join(outcome.lines))
     if args.click_wav is not None:
         print(f"clicks: {args.click_wav}")
+    if outcome.write_error is not None:
+        return 2
     return 0 if any(r.count >= MIN_HITS for r in outcome.results) else 1
 
 

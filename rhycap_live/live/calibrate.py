@@ -72,11 +72,13 @@ def listen(
 @dataclass(frozen=True)
 class Outcome:
     """What a calibration found and wrote: a result per phase, the settings as written
-    (None when nothing was written) and the lines reported."""
+    (None when nothing was written), the lines reported, and why the file could not be
+    written (None when it was, or was not to be)."""
 
     results: tuple[PhaseResult, ...]
     settings: Settings | None
     lines: tuple[str, ...]
+    write_error: str | None = None
 
 
 def _ms(seconds: float | None) -> str:
@@ -122,7 +124,11 @@ def conclude(
         "av_offset_ms: the mean against the flashes; audio_offset_ms: against the clicks",
         "(the kit's MIDI latency and the drummer's habit are inside both: docs/calibrate.md)",
     ]
-    write_settings(path, new, comments)
+    try:
+        write_settings(path, new, comments)
+    except OSError as err:  # the measurement is still said
+        error = f"cannot write {path}: {err.strerror or err}"
+        return Outcome(results, None, (*lines, f"settings: {error}"), error)
     written = ", ".join(f"{k} = {getattr(new, k)}" for k in KEYS if getattr(new, k) is not None)
     lines.append(f"settings: {path}: {written}")
     return Outcome(results, new, tuple(lines))

@@ -69,3 +69,16 @@ def test_nothing_is_written_without_hits_or_when_asked_not_to(tmp_path: Path) ->
     hits = [t + 0.02 for t in phases[0].counted]
     assert conclude(phases, hits, Settings(), None).lines[-1] == "settings: nothing written"
     assert not path.exists()
+
+
+def test_a_file_that_cannot_be_written_is_said_and_the_means_are_still_reported(
+    tmp_path: Path,
+) -> None:
+    phases = schedule(120.0, 8, 0)
+    hits = [t + 0.02 for t in phases[0].counted]
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    outcome = conclude(phases, hits, Settings(), blocker / "settings.toml")
+    assert outcome.settings is None and outcome.lines[0].startswith("flashes: mean +20.0 ms")
+    assert outcome.write_error is not None
+    assert outcome.lines[-1].startswith(f"settings: cannot write {blocker / 'settings.toml'}: ")
