@@ -14,6 +14,8 @@ from manual_time import ManualTime
 
 from rhycap_live.app import RunOptions, Show, replay
 from rhycap_live.core.calibration import schedule
+from rhycap_live.core.conductor import HitRecord
+from rhycap_live.core.director import Frame
 from rhycap_live.formats.bundled import SESSION, bundled_file
 from rhycap_live.formats.mapping import default_mapping
 from rhycap_live.formats.smf import load_midi
@@ -110,7 +112,9 @@ def test_a_live_show_draws_its_offset_ahead_and_its_hits_keep_their_times(
 ) -> None:
     """``live`` in the window over a real virtual port with ``--av-offset 80``: every kick
     reaches the trace, none stamped before it was sent (not moved by the offset), and no
-    draw shows a frame more than 80 ms ahead of the wall clock."""
+    draw shows a frame more than 80 ms ahead of the wall clock. The kicks start once the
+    window is open (opening it can take seconds on a busy machine) and the window closes
+    once the frames are half a second past the last."""
     import json
     import threading
     import time
@@ -123,8 +127,15 @@ def test_a_live_show_draws_its_offset_ahead_and_its_hits_keep_their_times(
     ahead = 0.08
     drawn: list[tuple[float, float]] = []
     origin: list[float] = []
+    opened, done = threading.Event(), threading.Event()
+    sent: list[float] = []
 
     class Noting(ShowWindow):
+        def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
+            super().observe(frame, hits)
+            if done.is_set() and frame.t > sent[-1] - origin[0] + 0.5:
+                self.closed = True  # the frames have passed the last kick
+
         def present(self, now: float) -> bool:
             did = super().present(now)
             if did and self.drawn_t is not None:
@@ -134,23 +145,25 @@ def test_a_live_show_draws_its_offset_ahead_and_its_hits_keep_their_times(
     def factory(show: Show) -> ShowWindow:
         assert isinstance(show.clock, WallClock)
         origin.append(show.clock.origin)
-        return Noting(show, (320, 200), visible=False, draw_rate=10.0)
-
-    sent: list[float] = []
+        window = Noting(show, (320, 200), visible=False, draw_rate=10.0)
+        opened.set()
+        return window
 
     def kicks() -> None:
         out = open_sender("rhy-ahead-kit", client="rhycap-ahead-sender")
+        opened.wait(60)
         time.sleep(0.5)
         for _ in range(4):
             out.send_message([0x99, 36, 100])
             sent.append(time.monotonic())
             time.sleep(0.4)
         out.close_port()
+        done.set()
 
     sender = threading.Thread(target=kicks)
     sender.start()
     trace = tmp_path / "live.jsonl"
-    options = RunOptions(seconds=3.5, trace=trace, av_offset_s=ahead)
+    options = RunOptions(trace=trace, av_offset_s=ahead)
     live = LiveOptions(virtual=("rhy-ahead-kit",), midi_api="jack")
     summary = run_live(default_mapping(), None, options, live, factory)
     sender.join()
