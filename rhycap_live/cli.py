@@ -103,7 +103,10 @@ def _add_api_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_run_options(p: argparse.ArgumentParser) -> None:
+def _add_run_options(p: argparse.ArgumentParser, midi: bool = True) -> None:
+    """The options of a run; ``midi``: it reads MIDI (replay, live), so it may offset it."""
+    from .latency_cli import add_latency_options
+
     p.add_argument(
         "--tempo",
         type=_number("--tempo", 0, 400, True),
@@ -181,6 +184,7 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
         metavar="HZ",
         help="the lions' places sent this many times a second (default 30)",
     )
+    add_latency_options(p, midi)
     p.add_argument(
         "--profile",
         action="store_true",
@@ -213,6 +217,8 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .latency_cli import add_calibrate_parser
+
     parser = _Parser(prog=PROG, description="A drum kit leads a Chinese lion dance (RhyCAP).")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
@@ -225,7 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="play scripts, in order: files or bundled names (sneaking_lion)",
     )
-    _add_run_options(play)
+    _add_run_options(play, midi=False)
 
     replay = sub.add_parser("replay", help="replay a recorded MIDI session (.mid)")
     replay.add_argument(
@@ -309,6 +315,8 @@ def build_parser() -> argparse.ArgumentParser:
         help="seconds to wait for each pad before skipping it",
     )
     _add_api_option(learn)
+
+    add_calibrate_parser(sub)
 
     recover = sub.add_parser("recover", help="rebuild a recording from its journal after a crash")
     recover.add_argument("file", type=Path, metavar="FILE.mid", help="the recording (.mid)")
@@ -400,8 +408,17 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
     window is closed."""
     from .app import RunOptions
     from .formats.bundled import STAGE, resolve
+    from .formats.settings import offsets_of
     from .formats.stage import load_stage
 
+    offsets = offsets_of(
+        args.settings,
+        ViewRequest.of(args).window or args.command == "live",
+        args.command == "live",
+        args.av_offset,
+        args.audio_offset,
+        getattr(args, "midi_offset", None),
+    )
     return RunOptions(
         settings=PlaySettings(
             tempo_bpm=args.tempo, ex=args.ex, timing=args.timing, accent=args.accent
@@ -416,6 +433,9 @@ def _options(args: argparse.Namespace):  # type: ignore[no-untyped-def]
         profile=args.profile,
         osc_out=tuple(args.osc_out),
         osc_rate=args.osc_rate,
+        midi_offset_s=offsets.midi_s,
+        av_offset_s=offsets.av_s,
+        audio_offset_s=offsets.audio_s,
     )
 
 
@@ -717,6 +737,12 @@ def cmd_bench(args: argparse.Namespace) -> int:
     return int(engine.run(list(args.rest)))
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from .latency_cli import cmd_calibrate as calibrate
+
+    return calibrate(args)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     words = list(sys.argv[1:] if argv is None else argv)
@@ -734,6 +760,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "live": cmd_live,
         "recover": cmd_recover,
         "learn": cmd_learn,
+        "calibrate": cmd_calibrate,
         "plot": cmd_plot,
         "score": cmd_score,
         "demo": cmd_demo,

@@ -105,7 +105,7 @@ class ShowWindow:
         except pyglet.window.NoSuchConfigException:  # take what the display offers
             self.window = pyglet.window.Window(size[0], size[1], "rhycap-live", **options)
         self.watch = Watch(show.director, show.conductor, show.ports)
-        self.audio = WindowAudio(sounds_of(show))
+        self.audio = WindowAudio(sounds_of(show), show.sound_lead_s)
         if self.audio.reason and self.audio.sounds:
             self.watch.say(0.0, self.audio.reason)
         fb = self.window.get_framebuffer_size()
@@ -171,12 +171,7 @@ class ShowWindow:
 
     def screenshot(self, path: Path | None = None) -> np.ndarray:
         """The picture as last drawn (``(height, width, 3)`` uint8), saved as PNG if asked."""
-        image = self.target.read()
-        if path is not None:
-            from PIL import Image
-
-            Image.fromarray(image).save(path)
-        return image
+        return self.target.screenshot(path)
 
     def close(self, failed: bool = False) -> None:
         if not self._deleted:
