@@ -149,7 +149,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from .formats.settings import default_path, load_settings
     from .live.calibrate import MIN_HITS, conclude, listen
     from .live.ports import PortInput, pick_api
-    from .live.show import _Stop
+    from .live.show import StopOnSignal
     from .run.clock import WallClock
     from .show.clicks import click_track, write_wav
 
@@ -181,7 +181,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
               f"({port.status.state}): {args.count_in} beats to lock in, then {args.beats} "
               f"that count; the clock's origin is monotonic {clock.origin:.6f} s",
               flush=True)  # fmt: skip
-        stop = stack.enter_context(_Stop())
+        stop = stack.enter_context(StopOnSignal())
         hits = listen(
             port, clock, phases, view, (old.midi_offset_ms or 0.0) / 1000.0, stop.requested
         )

@@ -58,7 +58,7 @@ class LiveOptions:
     osc_in: Target | None = None
 
 
-class _Stop:
+class StopOnSignal:
     """Set by SIGINT/SIGTERM; the loop finishes its pass and returns."""
 
     def __init__(self) -> None:
@@ -68,7 +68,7 @@ class _Stop:
     def requested(self) -> bool:
         return self.stopped
 
-    def __enter__(self) -> _Stop:
+    def __enter__(self) -> StopOnSignal:
         for sig in (signal.SIGINT, signal.SIGTERM):
             self._old[sig] = signal.signal(sig, self._handle)
         return self
@@ -171,7 +171,7 @@ def run_live(
             clock=clock,
         )
         run = assemble(show, source, options, header, view, sinks, stage, options.seconds)
-        run.stop = stack.enter_context(_Stop()).requested
+        run.stop = stack.enter_context(StopOnSignal()).requested
         return run_frames(run)
 
 
