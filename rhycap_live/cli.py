@@ -269,6 +269,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="send the play's beat tracks to this output port (created if absent)",
     )
     live.add_argument(
+        "--clock-out",
+        metavar="PORT",
+        help="send MIDI clock, Start/Stop and Song Position from the grid (the tempo, "
+        "taps, a clock in) to this output port (created if absent; docs/clock-out.md)",
+    )
+    live.add_argument(
         "--record",
         type=Path,
         metavar="FILE.mid",
@@ -558,7 +564,12 @@ def cmd_live(args: argparse.Namespace) -> int:
     request = ViewRequest.of(args)
     view = _view(request, live=True)
     live = LiveOptions(
-        tuple(args.port), tuple(args.virtual), args.midi_api, args.record, args.drums_out
+        tuple(args.port),
+        tuple(args.virtual),
+        args.midi_api,
+        args.record,
+        args.drums_out,
+        clock_out=args.clock_out,
     )
     summary = run_live(mapping, play, _options(args), live, view)
     print(f"live: {summary.hits} hits, {summary.actions} actions in {summary.seconds:.1f} s")

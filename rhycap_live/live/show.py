@@ -38,6 +38,7 @@ from ..run.clock import WallClock
 from ..run.loop import RunSummary, run_frames
 from ..run.sinks import SinkFactory
 from ..run.source import EventSource, PortEvents, Source, conductor_for
+from .clock_out import clock_out_sink
 from .ports import PortInput, pick_api
 from .sinks import DrumsOutSink, RecorderSink, TerminalReport
 
@@ -51,6 +52,7 @@ class LiveOptions:
     midi_api: str | None = None
     record: Path | None = None
     drums_out: str | None = None
+    clock_out: str | None = None
 
 
 class _Stop:
@@ -112,7 +114,7 @@ def run_live(
     clock.start()
     # the MIDI API is picked once (each try opens a client), and only when a port needs it
     # (None: no part of this run opens a port)
-    needs_api = ports is None or live.drums_out is not None
+    needs_api = ports is None or live.drums_out is not None or live.clock_out is not None
     api = pick_api(live.midi_api)[1] if needs_api else None
     opener = ports if ports is not None else open_ports(live, _picked(api))
     plays = [play] if play is not None else []
@@ -141,6 +143,8 @@ def run_live(
             drums = live.drums_out
             out_api = _picked(api)
             sinks.append(lambda: DrumsOutSink(out_api, drums, cursor, conductor, mapping, clock))
+        if live.clock_out is not None:
+            sinks.append(clock_out_sink(_picked(api), live.clock_out, conductor, clock))
         sinks.append(lambda: TerminalReport(inputs, conductor))
         show = Show(
             director,
