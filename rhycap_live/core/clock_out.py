@@ -41,10 +41,6 @@ TRANSPORT_LEAD = 0.001
 START_LEAD = 0.1
 #: No pulse goes out sooner than this many (new) periods after the last one.
 MIN_GAP = 0.5
-#: A map that puts the next pulse further than this many sixteenths from where the pulse
-#: train runs has moved the song (the grid changed: a clock in started or stopped): the
-#: transport stops and starts again on the new grid's next bar.
-RELOCATE_SIXTEENTHS = 1.0
 
 
 class GridLines(Protocol):
@@ -61,12 +57,15 @@ class PulseMap:
 
     ``anchor`` is a line's pulse (``6 * line``), ``t`` its time; ``before`` and ``after``
     are pulse periods (seconds) on either side of it: the tempo now, and the tempo from the
-    line on (they differ when the grid changes tempo at that line, as a tempo map does)."""
+    line on (they differ when the grid changes tempo at that line, as a tempo map does).
+    ``song`` counts the grids the run has had: a new one (a clock in started or stopped)
+    numbers its lines anew, so the transport stops and starts again on it."""
 
     anchor: int
     t: float
     before: float
     after: float
+    song: int = 0
 
     def time(self, n: int) -> float:
         """When pulse ``n`` is due, seconds."""
@@ -85,7 +84,7 @@ class PulseMap:
     def same_as(self, other: PulseMap | None, tol: float = 1e-7) -> bool:
         """Whether ``other`` gives the same pulses (to ``tol`` seconds) from this anchor on:
         a new map only goes to the sender when it changes the pulses."""
-        if other is None:
+        if other is None or other.song != self.song:
             return False
         return (
             abs(other.time(self.anchor) - self.t) <= tol
@@ -94,15 +93,16 @@ class PulseMap:
         )
 
 
-def pulse_map(grid: GridLines, t: float) -> PulseMap:
-    """The pulses of ``grid`` as seen at ``t`` seconds: anchored on the first line at or
-    after ``t``, the tempo at ``t`` before it and the line's tempo after it."""
+def pulse_map(grid: GridLines, t: float, song: int = 0) -> PulseMap:
+    """The pulses of ``grid`` (the run's ``song``-th grid) as seen at ``t`` seconds:
+    anchored on the first line at or after ``t``, the tempo at ``t`` before it and the
+    line's tempo after it."""
     line, line_t = grid.nearest_line(t)
     if line_t < t:
         line, line_t = line + 1, _next_line_time(grid, line, line_t)
     before = grid.sixteenth(t) / TICKS_PER_SIXTEENTH
     after = grid.sixteenth(line_t) / TICKS_PER_SIXTEENTH
-    return PulseMap(TICKS_PER_SIXTEENTH * line, line_t, before, after)
+    return PulseMap(TICKS_PER_SIXTEENTH * line, line_t, before, after, song)
 
 
 def _next_line_time(grid: GridLines, line: int, line_t: float) -> float:
@@ -139,8 +139,9 @@ class ClockOutPlan:
     least ``START_LEAD`` after ``now``: Start when that bar is the grid's origin (line 0),
     else a Song Position Pointer of that line and Continue (``TRANSPORT_LEAD`` before the
     bar's pulse). Running, each pulse follows the map, at least ``MIN_GAP`` periods after
-    the last; a map that moves the song by more than ``RELOCATE_SIXTEENTHS`` stops the
-    transport and starts it again on its next bar. ``stop`` is the Stop at the end.
+    the last (a tempo learnt late catches up at most twice as fast); a map of a new song
+    (another grid) stops the transport and starts it again on its next bar. ``stop`` is
+    the Stop at the end.
     """
 
     def __init__(self) -> None:
@@ -151,6 +152,7 @@ class ClockOutPlan:
         self.last_pulse: int | None = None
         self._started: int | None = None  # the bar's pulse the transport starts on
         self.running = False
+        self._song: int | None = None  # the song the transport runs in
 
     def next(self, m: PulseMap, now: float) -> Send:
         """What goes out next under map ``m`` seen at ``now`` seconds (call ``sent`` once
@@ -159,17 +161,16 @@ class ClockOutPlan:
             return self._start(m, now)
         n = self.next_pulse
         assert n is not None
+        if m.song != self._song:
+            return Send(now, ((STOP,),))
         t = m.time(n)
         if self.last_t is None:  # the first pulse after Start / Continue
             return Send(t, ((CLOCK,),), n)
-        period = m.period(n)
-        expected = self.last_t + period
-        if abs(t - expected) > RELOCATE_SIXTEENTHS * TICKS_PER_SIXTEENTH * period:
-            return Send(now, ((STOP,),))
-        return Send(max(t, self.last_t + MIN_GAP * period), ((CLOCK,),), n)
+        return Send(max(t, self.last_t + MIN_GAP * m.period(n)), ((CLOCK,),), n)
 
     def _start(self, m: PulseMap, now: float) -> Send:
         n = self._started
+        self._song = m.song
         if n is None or m.time(n) - TRANSPORT_LEAD < now:  # none planned, or missed
             bar = LINES_PER_BAR * TICKS_PER_SIXTEENTH
             n = -(-m.first_at(now + START_LEAD) // bar) * bar
@@ -179,10 +180,12 @@ class ClockOutPlan:
             return Send(m.time(n) - TRANSPORT_LEAD, ((START,),))
         return Send(m.time(n) - TRANSPORT_LEAD, (song_position(line), (CONTINUE,)))
 
-    def sent(self, send: Send) -> None:
-        """``send`` went out."""
+    def sent(self, send: Send, at: float | None = None) -> None:
+        """``send`` went out, at ``at`` seconds if that was later than it was due (an
+        overdue pulse: the next keeps ``MIN_GAP`` from when this one really went)."""
         if send.pulse is not None:
-            self.last_t, self.last_pulse = send.t, send.pulse
+            self.last_t = send.t if at is None else max(send.t, at)
+            self.last_pulse = send.pulse
             self.next_pulse = send.pulse + 1
         elif send.messages[-1] in ((START,), (CONTINUE,)):
             self.running = True

@@ -132,7 +132,7 @@ class JackClock:
                 self.late.append(max(0.0, start - send.t))
             for message in send.messages:
                 out.write_midi_event(max(at, 0), bytes(message))
-            self.plan.sent(send)
+            self.plan.sent(send, start + max(at, 0) / frames * span)
 
     def watch(self) -> None:
         """Re-measure JACK's clock; a named port that went is told once, and reconnected
@@ -147,7 +147,7 @@ class JackClock:
         if present:
             self.client.connect(self.out, self.target)
             self._restart = True
-            self.tell("connected")
+            self.tell("connected again")
         else:
             self.tell("disconnected")
 

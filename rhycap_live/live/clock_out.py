@@ -100,7 +100,7 @@ class _Output:
         if index is None:
             return False
         self.midi.open_port(index, "rhycap-live clock out")
-        self.tell("connected")
+        self.tell("connected again")
         return True
 
     def close(self) -> None:
@@ -192,9 +192,10 @@ def _serve_rtmidi(
                 pass
             if out.connected:
                 out.send(send.messages)
+            went = time.monotonic()
             if send.pulse is not None:
-                late.append(time.monotonic() - due)
-            plan.sent(send)
+                late.append(went - due)
+            plan.sent(send, went - origin)
     except (EOFError, OSError):
         pass  # the show has gone: Stop all the same
     finally:
@@ -230,6 +231,8 @@ class ClockOutSink:
         self.lateness: list[float] = []
         self.maps_sent = 0
         self._last: PulseMap | None = None
+        self._grid: object = None
+        self._song = -1
         self._failed = False
         self._worker = WorkerProcess(__name__, SenderSetup(api, port))
         if self._worker.failed is not None:
@@ -263,7 +266,10 @@ class ClockOutSink:
         origin = self.origin()
         if origin is None:
             return
-        pulses = pulse_map(self.conductor.grid, frame.t)
+        grid = self.conductor.grid
+        if grid is not self._grid:  # a clock in started or stopped: a new song position
+            self._grid, self._song = grid, self._song + 1
+        pulses = pulse_map(grid, frame.t, self._song)
         if pulses.same_as(self._last):
             return
         self._last = pulses
