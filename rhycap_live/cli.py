@@ -339,7 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "rest",
         nargs=argparse.REMAINDER,
-        help="[engine|ik|planner|live|render|targets] [--quick] [--json FILE]",
+        help="[engine|ik|planner|live|render|targets|clock] [--quick] [--json FILE]",
     )
     return parser
 
@@ -672,8 +672,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import engine
 
     # benchmarks with options of their own: the accent's marks, memory over a three-hour
-    # replay, --record's cost a frame late in a long show
-    if args.rest[:1] in (["accent"], ["soak"], ["record"]):
+    # replay, --record's cost a frame late in a long show, --clock-out's jitter
+    if args.rest[:1] in (["accent"], ["soak"], ["record"], ["clock"]):
         bench = importlib.import_module(f".bench.{args.rest[0]}", __package__)
         return int(bench.run(list(args.rest[1:])))
     return int(engine.run(list(args.rest)))

@@ -53,13 +53,19 @@ WATCH_QUIET_S = 0.004
 CLOSE_WAIT_S = 2.0
 
 
+#: Set to ``rtmidi``, the sender uses python-rtmidi on JACK too (``bench clock`` compares).
+SENDER_ENV = "RHYCAP_CLOCK_SENDER"
+
+
 @dataclass(frozen=True)
 class SenderSetup:
     """What the sender process is told first: the MIDI ``api``, the ``port`` (a name or a
-    part of one; a virtual output of that name when none matches)."""
+    part of one; a virtual output of that name when none matches), and on JACK whether to
+    write each pulse at its frame (``frames``) or send through python-rtmidi."""
 
     api: int
     port: str
+    frames: bool = True
 
 
 class _Output:
@@ -120,7 +126,8 @@ def _serve(conn: Connection) -> None:
 
     late = array("d")
     try:
-        jack_clock = _jack_clock(setup, tell) if setup.api == rtmidi.API_UNIX_JACK else None
+        on_jack = setup.api == rtmidi.API_UNIX_JACK and setup.frames
+        jack_clock = _jack_clock(setup, tell) if on_jack else None
         if jack_clock is not None:
             try:
                 jack_clock.serve(conn)
@@ -234,7 +241,8 @@ class ClockOutSink:
         self._grid: object = None
         self._song = -1
         self._failed = False
-        self._worker = WorkerProcess(__name__, SenderSetup(api, port))
+        frames = os.environ.get(SENDER_ENV) != "rtmidi"
+        self._worker = WorkerProcess(__name__, SenderSetup(api, port, frames))
         if self._worker.failed is not None:
             self._fail(self._worker.failed)
 
