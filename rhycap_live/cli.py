@@ -561,6 +561,8 @@ def cmd_live(args: argparse.Namespace) -> int:
         raise ArgumentError(
             "live", "", "give --port NAME or --virtual NAME (see rhycap-live ports)"
         )
+    if args.clock_out is not None and not args.clock_out.strip():
+        raise ArgumentError("--clock-out", "", "give the output port's name (or a part of it)")
     request = ViewRequest.of(args)
     view = _view(request, live=True)
     live = LiveOptions(
