@@ -41,6 +41,10 @@ TRANSPORT_LEAD = 0.001
 START_LEAD = 0.1
 #: No pulse goes out sooner than this many (new) periods after the last one.
 MIN_GAP = 0.5
+#: A map that puts the next pulse further than this many sixteenths from where the pulse
+#: train would put it (a tempo learnt only after a long stall of the show) is not caught
+#: up: the transport stops and starts again on its next bar.
+RESYNC_SIXTEENTHS = 1.0
 
 
 class GridLines(Protocol):
@@ -139,9 +143,10 @@ class ClockOutPlan:
     least ``START_LEAD`` after ``now``: Start when that bar is the grid's origin (line 0),
     else a Song Position Pointer of that line and Continue (``TRANSPORT_LEAD`` before the
     bar's pulse). Running, each pulse follows the map, at least ``MIN_GAP`` periods after
-    the last (a tempo learnt late catches up at most twice as fast); a map of a new song
-    (another grid) stops the transport and starts it again on its next bar. ``stop`` is
-    the Stop at the end.
+    the last (a tempo learnt a little late catches up at most twice as fast); a map of a
+    new song (another grid), or one further than ``RESYNC_SIXTEENTHS`` from the pulse
+    train (learnt after a long stall), stops the transport and starts it again on its
+    next bar. ``stop`` is the Stop at the end.
     """
 
     def __init__(self) -> None:
@@ -166,7 +171,10 @@ class ClockOutPlan:
         t = m.time(n)
         if self.last_t is None:  # the first pulse after Start / Continue
             return Send(t, ((CLOCK,),), n)
-        return Send(max(t, self.last_t + MIN_GAP * m.period(n)), ((CLOCK,),), n)
+        period = m.period(n)
+        if abs(t - self.last_t - period) > RESYNC_SIXTEENTHS * TICKS_PER_SIXTEENTH * period:
+            return Send(now, ((STOP,),))
+        return Send(max(t, self.last_t + MIN_GAP * period), ((CLOCK,),), n)
 
     def _start(self, m: PulseMap, now: float) -> Send:
         n = self._started

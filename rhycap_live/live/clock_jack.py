@@ -55,6 +55,7 @@ class JackClock:
         pulses: ``(PulseMap, origin)``: origin is run time 0 on ``time.monotonic``; swapped
             whole by the main thread, read once a cycle by the callback.
         late: per pulse, how late it was written, seconds (0: at its frame).
+        xruns: the cycles JACK reported late.
     """
 
     def __init__(self, port: str, tell: Callable[[str], None]) -> None:
@@ -75,7 +76,11 @@ class JackClock:
         self._restart = False
         self._stopping = False
         self._stopped = threading.Event()
+        #: Cycles JACK reported late (xruns): a cycle too late for this client loses what
+        #: it wrote (a pulse missing), one late for the server delays it.
+        self.xruns = 0
         self.client.set_process_callback(self._process)
+        self.client.set_xrun_callback(self._xrun)
         self.client.activate()
         if self.target is not None:
             self.client.connect(self.out, self.target)
@@ -93,6 +98,9 @@ class JackClock:
             b = time.monotonic()
             best = min(best, (b - a, j - 0.5 * (a + b)))
         return best[1]
+
+    def _xrun(self, delay: float) -> None:
+        self.xruns += 1
 
     def _process(self, frames: int) -> None:
         out = self.out

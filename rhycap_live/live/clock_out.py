@@ -125,6 +125,7 @@ def _serve(conn: Connection) -> None:
         conn.send(("state", state))
 
     late = array("d")
+    xruns = 0
     try:
         on_jack = setup.api == rtmidi.API_UNIX_JACK and setup.frames
         jack_clock = _jack_clock(setup, tell) if on_jack else None
@@ -133,12 +134,12 @@ def _serve(conn: Connection) -> None:
                 jack_clock.serve(conn)
             finally:
                 jack_clock.close()
-                late = jack_clock.late
+                late, xruns = jack_clock.late, jack_clock.xruns
         else:
             _serve_rtmidi(conn, setup, tell, late)
     finally:
         with contextlib.suppress(OSError):
-            conn.send(("done", late.tobytes()))
+            conn.send(("done", (late.tobytes(), xruns)))
 
 
 def _jack_clock(setup: SenderSetup, tell: Callable[[str], None]) -> JackClock | None:
@@ -227,6 +228,7 @@ class ClockOutSink:
     Attributes:
         lateness: after ``close``: how late each pulse went out of the sender (seconds,
             its own account: the receiver's is what counts).
+        xruns: after ``close``: the late cycles JACK reported to the JACK sender.
     """
 
     name = "clock out"
@@ -236,6 +238,7 @@ class ClockOutSink:
     ) -> None:
         self.port, self.conductor, self.origin = port, conductor, origin
         self.lateness: list[float] = []
+        self.xruns = 0
         self.maps_sent = 0
         self._last: PulseMap | None = None
         self._grid: object = None
@@ -260,7 +263,8 @@ class ClockOutSink:
                 if kind == "state":
                     self.conductor.messages.append(f"clock out {self.port}: {value}")
                 elif kind == "done":
-                    self.lateness = array("d", value).tolist()
+                    late, self.xruns = value
+                    self.lateness = array("d", late).tolist()
                     return True
         except (EOFError, OSError):
             self._fail("stopped")
@@ -295,6 +299,10 @@ class ClockOutSink:
             while time.monotonic() < deadline and not self._reports(0.05):
                 pass
         self._worker.close()
+        if self.xruns:  # after the show, as the recorder says its trouble
+            print(f"rhycap-live: clock out {self.port}: JACK reported {self.xruns} late "
+                  "cycles (xruns): a pulse in one may have come late or been lost",
+                  file=sys.stderr, flush=True)  # fmt: skip
 
 
 def clock_out_sink(

@@ -166,22 +166,40 @@ def test_a_map_that_moves_the_song_stops_and_restarts_on_a_bar() -> None:
     assert restart.t == pytest.approx(clock.line_time(line), abs=1e-9)
 
 
-def test_a_big_tempo_jump_learnt_late_catches_up_without_stopping() -> None:
-    """A tap from 100 to 150 BPM learnt 0.3 s late (a stalled show): the next pulses are
-    overdue; they come at most twice as fast until they are on the grid again."""
+def test_a_tempo_learnt_a_little_late_catches_up_at_most_twice_as_fast() -> None:
+    """A tap from 100 to 150 BPM learnt 0.2 s late (a slow frame): the next pulses are
+    overdue by less than a sixteenth; they come at most twice as fast until they are on
+    the grid again, and the clock never stops."""
     grid = FreeGrid(100.0)
     maps = [(0.0, pulse_map(grid, 0.0))]
     grid.set_tempo(4.0, 150.0)
-    maps.append((4.3, pulse_map(grid, 4.3)))
+    maps.append((4.2, pulse_map(grid, 4.2)))
     sent = run_plan(ClockOutPlan(), maps, until=7.0)
     assert all(s.messages[-1] != (STOP,) for s in sent)
     clocks = pulses(sent)
     gaps = [b.t - a.t for a, b in itertools.pairwise(clocks)]
     assert min(gaps) == pytest.approx(MIN_GAP * 60.0 / (24 * 150.0))
-    late = [s for s in clocks if s.t > 5.5]
-    for s in late:
+    for s in (s for s in clocks if s.t > 5.0):
         line, rest = divmod(s.pulse, 6)
-        assert s.t == pytest.approx(grid.line_time(line) + rest * grid.sixteenth(5.5) / 6)
+        assert s.t == pytest.approx(grid.line_time(line) + rest * grid.sixteenth(5.0) / 6)
+
+
+def test_a_tempo_learnt_after_a_long_stall_restarts_on_a_bar() -> None:
+    """Learnt a second late, the pulses would be more than a sixteenth behind: rather
+    than race to catch up, Stop, then a position and Continue on the grid's next bar."""
+    grid = FreeGrid(100.0)
+    maps = [(0.0, pulse_map(grid, 0.0))]
+    grid.set_tempo(4.0, 150.0)
+    maps.append((5.0, pulse_map(grid, 5.0)))
+    sent = run_plan(ClockOutPlan(), maps, until=8.0)
+    kinds = [s.messages[-1] for s in sent]
+    stop = kinds.index((STOP,))
+    assert sent[stop].t == pytest.approx(5.0) and kinds[stop + 1] == (CONTINUE,)
+    for s in pulses(sent[stop:]):
+        line, rest = divmod(s.pulse, 6)
+        assert s.t == pytest.approx(grid.line_time(line) + rest * grid.sixteenth(5.0) / 6)
+    gaps = [b.t - a.t for a, b in itertools.pairwise(pulses(sent[stop:]))]
+    assert gaps == pytest.approx([60.0 / (24 * 150.0)] * len(gaps))
 
 
 def test_same_as_ignores_a_new_anchor_on_the_same_pulses() -> None:
