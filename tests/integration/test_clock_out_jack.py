@@ -250,3 +250,38 @@ def test_a_receiver_that_goes_away_is_reported_and_clocked_again(
         not_real_time(late_cycles, measured)
     assert measured[2] < 1.0, measured
     assert "Traceback" not in stderr
+
+
+def test_the_python_rtmidi_sender_clocks_on_jack_periods(
+    jack: dict[str, str], tmp_path: Path, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    """The sender used where JACK-Client is not (ALSA, CoreMIDI), here forced on JACK: the
+    same transport and 24 clocks a quarter; each clock lands on a JACK period boundary, so
+    an interval errs by less than a period (1.33 ms), not less than a millisecond."""
+    dump = tmp_path / "dump.txt"
+    trouble = server_trouble(tmp_path_factory)
+    env = {**jack, "RHYCAP_CLOCK_SENDER": "rtmidi"}
+    with (
+        receiver(jack, dump),
+        live_show(env, "rhy-ck-rtmidi", "--tempo", "120", "--clock-out", RECEIVER) as show,
+    ):
+        wait_for(dump, b": fb")
+        time.sleep(3.0)
+        show.send_signal(signal.SIGINT)
+        _, stderr = show.communicate(timeout=60)
+    assert show.returncode == 0, stderr
+    got = parse_dump(dump.read_text())
+    assert got.messages[0][0] == 0xF2 and got.messages[1] == (0xFB,)
+    assert got.messages[-1] == (0xFC,)
+    _, dt = got.intervals()
+    period = 60.0 / (24 * 120.0)
+    assert len(dt) > 100
+    on_periods = np.round(dt * RATE) % 64
+    assert np.mean(on_periods == 0) > 0.9  # whole periods apart: quantised by JACK
+    late_cycles = server_trouble(tmp_path_factory) - trouble
+    jitter = np.abs(dt - period) * 1000.0
+    measured = (np.mean(dt) / period, *np.percentile(jitter, [50, 99, 100]))
+    if late_cycles and abs(measured[0] - 1) >= 1e-2:
+        not_real_time(late_cycles, measured)
+    assert np.mean(dt) == pytest.approx(period, rel=1e-2)
+    assert np.percentile(jitter, 99) < 1000.0 * 64 / RATE  # under a period
