@@ -59,6 +59,8 @@ class RunOptions:
     #: ``--osc-out`` targets (``osc.out.Target``), and ``--osc-rate``: places a second.
     osc_out: tuple[Target, ...] = ()
     osc_rate: float = DEFAULT_RATE
+    #: ``--clock-out PORT`` of a replay in the window (``live`` opens its own).
+    clock_out: str | None = None
 
 
 def load_plays(paths: list[Path]) -> list[Play]:
@@ -202,7 +204,22 @@ def assemble(
             return OscOut(targets, conductor, run_unix_time(clock), rate)
 
         made.append(osc_out)
+    if options.clock_out is not None:
+        made.append(_clock_out(options.clock_out, source.conductor, opened))
     return Run(director, source, options.fps, seconds, made, show.clock, summary=summary)
+
+
+def _clock_out(port: str, conductor: Conductor, opened: list[Any]) -> SinkFactory:
+    """``--clock-out`` on the window's wall clock (the view, opened before it)."""
+
+    def make() -> Any:
+        from .live.clock_out import ClockOutSink, wall_origin
+        from .live.ports import pick_api
+
+        clock = getattr(opened[0], "clock", None) if opened else None
+        return ClockOutSink(pick_api(None)[1], port, conductor, lambda: wall_origin(clock))
+
+    return make
 
 
 def run_plays(

@@ -11,7 +11,7 @@ import importlib
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NoReturn
 
@@ -229,6 +229,12 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE.toml",
         help="notes and CCs -> commands: a file or a bundled name such as roland_td17 "
         "(default: general_midi)",
+    )
+    replay.add_argument(
+        "--clock-out",
+        metavar="PORT",
+        help="in the window: send MIDI clock from the recording's tempo to this output "
+        "port (created if absent; docs/clock-out.md)",
     )
     _add_run_options(replay)
 
@@ -521,10 +527,16 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from .formats.smf import load_midi
 
     _check_outputs(args)
+    request = ViewRequest.of(args)
+    if args.clock_out is not None and (not request.window or not args.clock_out.strip()):
+        raise ArgumentError(
+            "--clock-out", "", "a clock needs the wall clock: replay in the window (not "
+            "--headless, --video or --frames), with the output port's name",
+        )  # fmt: skip
     recording = load_midi(resolve(SESSION, args.file))
     mapping = _mapping(args.mapping)
-    request = ViewRequest.of(args)
-    summary = replay(recording, mapping, _options(args), _view(request))
+    options = replace(_options(args), clock_out=args.clock_out)
+    summary = replay(recording, mapping, options, _view(request))
     print(f"replayed {args.file}: {summary.hits} hits")
     _report(summary, request)
     return 0

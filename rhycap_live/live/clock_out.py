@@ -305,18 +305,21 @@ class ClockOutSink:
                   file=sys.stderr, flush=True)  # fmt: skip
 
 
+def wall_origin(clock: object) -> float | None:
+    """Run time 0 of ``clock`` on ``time.monotonic``: a started ``WallClock``'s origin,
+    else None (not started yet, or not the wall clock)."""
+    if isinstance(clock, WallClock):
+        with contextlib.suppress(RuntimeError):  # not started yet
+            return clock.origin
+    return None
+
+
 def clock_out_sink(
     api: int, port: str, conductor: Conductor, clock: WallClock
 ) -> Callable[[], ClockOutSink]:
     """The maker of a ``--clock-out`` sink on the run's wall ``clock`` (its pulses are
     planned from the first frame after the clock has started)."""
-
-    def origin() -> float | None:
-        with contextlib.suppress(RuntimeError):  # not started yet
-            return clock.origin
-        return None
-
-    return lambda: ClockOutSink(api, port, conductor, origin)
+    return lambda: ClockOutSink(api, port, conductor, lambda: wall_origin(clock))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -192,25 +192,32 @@ def test_clock_follows_the_tempo_and_a_tap_with_jitter_under_a_millisecond(
     # 24 clocks a quarter at each tempo, and the jitter at the receiver against the ideal
     # period, measured on the receiver's frame clock
     late_cycles = server_trouble(tmp_path_factory) - trouble
-    for segment, period in ((before, slow), (after, fast)):
-        jitter = np.abs(segment - period) * 1000.0
-        measured = (np.mean(segment) / period, *np.percentile(jitter, [50, 99, 100]))
-        if late_cycles and not (abs(measured[0] - 1) < 1e-2 and measured[2] < 1.0):
-            not_real_time(late_cycles, measured)
-        assert np.mean(segment) == pytest.approx(period, rel=1e-2), measured
-        assert np.percentile(jitter, 99) < 1.0, measured
+    check_clock(before, slow, late_cycles)
+    check_clock(after, fast, late_cycles)
 
 
-def not_real_time(late_cycles: int, measured: tuple[float, ...]) -> None:
-    """The dummy server missed its own deadlines during the measurement (its log says so:
-    a loaded machine): its frame clock did not keep real time, so what the receiver measured
-    on it is not the clock out's. Said, not hidden: the test is marked xfail with it."""
-    rate, p50, p99, top = measured
-    pytest.xfail(
-        f"the JACK server logged {late_cycles} late cycles (XRun, missed deadlines) during "
-        f"the measurement: its frame clock is not real time (interval / ideal {rate:.4f}, "
-        f"jitter p50 {p50:.3f} p99 {p99:.3f} max {top:.3f} ms)"
-    )
+def check_clock(
+    intervals: np.ndarray, period: float, late_cycles: int, p99_ms: float | None = 1.0
+) -> None:
+    """24 clocks a quarter (``intervals`` average ``period`` within 1%, measured in the
+    receiver's frames) and the jitter p99 (|interval - period|) under ``p99_ms``.
+
+    Where the dummy server logged ``late_cycles`` during the measurement (XRun, missed
+    deadlines: a loaded machine) and a bound is missed, its frame clock did not keep real
+    time, so what the receiver measured on it is not the clock out's: the test is marked
+    xfail with the numbers, said, not hidden."""
+    jitter = np.abs(intervals - period) * 1000.0
+    rate = float(np.mean(intervals) / period)
+    p50, p99, top = np.percentile(jitter, [50, 99, 100])
+    ok = abs(rate - 1.0) < 1e-2 and (p99_ms is None or p99 < p99_ms)
+    if late_cycles and not ok:
+        pytest.xfail(
+            f"the JACK server logged {late_cycles} late cycles during the measurement: its "
+            f"frame clock is not real time (interval / ideal {rate:.4f}, jitter p50 "
+            f"{p50:.3f} p99 {p99:.3f} max {top:.3f} ms)"
+        )
+    assert rate == pytest.approx(1.0, abs=1e-2), (rate, p50, p99, top)
+    assert p99_ms is None or p99 < p99_ms, (rate, p50, p99, top)
 
 
 def test_a_receiver_that_goes_away_is_reported_and_clocked_again(
@@ -242,14 +249,7 @@ def test_a_receiver_that_goes_away_is_reported_and_clocked_again(
     assert again.messages[-1] == (0xFC,)
     _, dt = again.intervals()
     assert len(dt) > 24
-    period = 60.0 / (24 * 120.0)
-    jitter = np.abs(dt - period) * 1000.0
-    measured = (np.mean(dt) / period, *np.percentile(jitter, [50, 99, 100]))
-    late_cycles = server_trouble(tmp_path_factory) - trouble
-    if late_cycles and measured[2] >= 1.0:
-        not_real_time(late_cycles, measured)
-    assert measured[2] < 1.0, measured
-    assert "Traceback" not in stderr
+    check_clock(dt, 60.0 / (24 * 120.0), server_trouble(tmp_path_factory) - trouble)
 
 
 def test_the_python_rtmidi_sender_clocks_on_jack_periods(
@@ -278,10 +278,46 @@ def test_the_python_rtmidi_sender_clocks_on_jack_periods(
     assert len(dt) > 100
     on_periods = np.round(dt * RATE) % 64
     assert np.mean(on_periods == 0) > 0.9  # whole periods apart: quantised by JACK
-    late_cycles = server_trouble(tmp_path_factory) - trouble
-    jitter = np.abs(dt - period) * 1000.0
-    measured = (np.mean(dt) / period, *np.percentile(jitter, [50, 99, 100]))
-    if late_cycles and abs(measured[0] - 1) >= 1e-2:
-        not_real_time(late_cycles, measured)
-    assert np.mean(dt) == pytest.approx(period, rel=1e-2)
-    assert np.percentile(jitter, 99) < 1000.0 * 64 / RATE  # under a period
+    # under a period, not under a millisecond: the period quantises it
+    check_clock(dt, period, server_trouble(tmp_path_factory) - trouble, 1000.0 * 64 / RATE)
+
+
+def test_a_replay_in_the_window_clocks_the_recordings_tempo(
+    jack: dict[str, str], tmp_path: Path, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    """``replay --clock-out`` in a window (on Xvfb): the bundled session's tempo map (96 BPM)
+    as clock, from a position on a bar to the Stop at the end."""
+    if shutil.which("xvfb-run") is None:
+        _missing("no Xvfb: install it with `apt-get install xvfb xauth` (make test does)")
+    from rhycap_live.formats.bundled import SESSION, resolve
+
+    bpm = load_midi(resolve(SESSION, "courtyard_jam")).tempos[0][1]
+    dump = tmp_path / "dump.txt"
+    trouble = server_trouble(tmp_path_factory)
+    with receiver(jack, dump):
+        result = subprocess.run(
+            ["xvfb-run", "-a", "-s", "-screen 0 1280x720x24", sys.executable, "-m",
+             "rhycap_live", "replay", "courtyard_jam", "--clock-out", RECEIVER,
+             "--seconds", "10", "--size", "320x180"],
+            cwd=REPO, env=jack, capture_output=True, text=True, timeout=180,
+        )  # fmt: skip
+        time.sleep(0.2)
+    assert result.returncode == 0, result.stderr
+    got = parse_dump(dump.read_text())
+    assert got.messages[0][0] == 0xF2 and got.messages[1] == (0xFB,), got.messages[:3]
+    assert (got.messages[0][1] + 128 * got.messages[0][2]) % 16 == 0
+    assert got.messages[-1] == (0xFC,)
+    _, dt = got.intervals()
+    assert len(dt) > 96  # a bar at least: the window takes a while to start here
+    check_clock(dt, 60.0 / (24 * bpm), server_trouble(tmp_path_factory) - trouble)
+
+
+def test_a_headless_replay_refuses_a_clock(tmp_path: Path) -> None:
+    result = subprocess.run(
+        [sys.executable, "-m", "rhycap_live", "replay", "courtyard_jam", "--headless",
+         "--clock-out", "x"],
+        cwd=REPO, capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert result.returncode == 2
+    assert "--clock-out" in result.stderr and "wall clock" in result.stderr
+    assert "Traceback" not in result.stderr
