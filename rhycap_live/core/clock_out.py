@@ -152,9 +152,8 @@ class ClockOutPlan:
     def __init__(self) -> None:
         #: The next pulse to send (None: the transport is stopped).
         self.next_pulse: int | None = None
-        #: When the last pulse went out (as planned), seconds, and its index.
+        #: When the last pulse went out, seconds (its plan's time, or later if overdue).
         self.last_t: float | None = None
-        self.last_pulse: int | None = None
         self._started: int | None = None  # the bar's pulse the transport starts on
         self.running = False
         self._song: int | None = None  # the song the transport runs in
@@ -193,7 +192,6 @@ class ClockOutPlan:
         overdue pulse: the next keeps ``MIN_GAP`` from when this one really went)."""
         if send.pulse is not None:
             self.last_t = send.t if at is None else max(send.t, at)
-            self.last_pulse = send.pulse
             self.next_pulse = send.pulse + 1
         elif send.messages[-1] in ((START,), (CONTINUE,)):
             self.running = True
