@@ -66,6 +66,8 @@ class RunOptions:
     midi_offset_s: float = 0.0
     av_offset_s: float = 0.0
     audio_offset_s: float | None = None
+    #: ``--clock-out PORT`` of a replay in the window (``live`` opens its own).
+    clock_out: str | None = None
 
 
 def load_plays(paths: list[Path]) -> list[Play]:
@@ -216,6 +218,8 @@ def assemble(
             return OscOut(targets, conductor, run_unix_time(clock), rate)
 
         made.append(osc_out)
+    if options.clock_out is not None:
+        made.append(_clock_out(options.clock_out, source.conductor, opened))
     return Run(
         director,
         source,
@@ -226,6 +230,19 @@ def assemble(
         summary=summary,
         present_ahead_s=options.av_offset_s,
     )
+
+
+def _clock_out(port: str, conductor: Conductor, opened: list[Any]) -> SinkFactory:
+    """``--clock-out`` on the window's wall clock (the view, opened before it)."""
+
+    def make() -> Any:
+        from .live.clock_out import ClockOutSink, wall_origin
+        from .live.ports import pick_api
+
+        clock = getattr(opened[0], "clock", None) if opened else None
+        return ClockOutSink(pick_api(None)[1], port, conductor, lambda: wall_origin(clock))
+
+    return make
 
 
 def run_plays(

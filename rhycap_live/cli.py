@@ -11,7 +11,7 @@ import importlib
 import math
 import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import NoReturn
 
@@ -247,6 +247,12 @@ def build_parser() -> argparse.ArgumentParser:
         help="notes and CCs -> commands: a file or a bundled name such as roland_td17 "
         "(default: general_midi)",
     )
+    replay.add_argument(
+        "--clock-out",
+        metavar="PORT",
+        help="in the window: send MIDI clock from the recording's tempo to this output "
+        "port (created if absent; docs/clock-out.md)",
+    )
     _add_run_options(replay)
 
     ports = sub.add_parser("ports", help="list MIDI inputs and outputs")
@@ -284,6 +290,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--drums-out",
         metavar="PORT",
         help="send the play's beat tracks to this output port (created if absent)",
+    )
+    live.add_argument(
+        "--clock-out",
+        metavar="PORT",
+        help="send MIDI clock, Start/Stop and Song Position from the grid (the tempo, "
+        "taps, a clock in) to this output port (created if absent; docs/clock-out.md)",
     )
     live.add_argument(
         "--record",
@@ -371,7 +383,7 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument(
         "rest",
         nargs=argparse.REMAINDER,
-        help="[engine|ik|planner|live|render|targets] [--quick] [--json FILE]",
+        help="[engine|ik|planner|live|render|targets|clock] [--quick] [--json FILE]",
     )
     return parser
 
@@ -565,10 +577,16 @@ def cmd_replay(args: argparse.Namespace) -> int:
     from .formats.smf import load_midi
 
     _check_outputs(args)
+    request = ViewRequest.of(args)
+    if args.clock_out is not None and (not request.window or not args.clock_out.strip()):
+        raise ArgumentError(
+            "--clock-out", "", "a clock needs the wall clock: replay in the window (not "
+            "--headless, --video or --frames), with the output port's name",
+        )  # fmt: skip
     recording = load_midi(resolve(SESSION, args.file))
     mapping = _mapping(args.mapping)
-    request = ViewRequest.of(args)
-    summary = replay(recording, mapping, _options(args), _view(request))
+    options = replace(_options(args), clock_out=args.clock_out)
+    summary = replay(recording, mapping, options, _view(request))
     print(f"replayed {args.file}: {summary.hits} hits")
     _report(summary, request)
     return 0
@@ -607,6 +625,8 @@ def cmd_live(args: argparse.Namespace) -> int:
             "",
             "give --port NAME, --virtual NAME (see rhycap-live ports) or --osc-in PORT",
         )
+    if args.clock_out is not None and not args.clock_out.strip():
+        raise ArgumentError("--clock-out", "", "give the output port's name (or a part of it)")
     request = ViewRequest.of(args)
     view = _view(request, live=True)
     live = LiveOptions(
@@ -616,6 +636,7 @@ def cmd_live(args: argparse.Namespace) -> int:
         args.record,
         args.drums_out,
         args.osc_in,
+        clock_out=args.clock_out,
     )
     summary = run_live(mapping, play, _options(args), live, view)
     print(f"live: {summary.hits} hits, {summary.actions} actions in {summary.seconds:.1f} s")
@@ -730,8 +751,8 @@ def cmd_bench(args: argparse.Namespace) -> int:
     from .bench import engine
 
     # benchmarks with options of their own: the accent's marks, memory over a three-hour
-    # replay, --record's cost a frame late in a long show
-    if args.rest[:1] in (["accent"], ["soak"], ["record"]):
+    # replay, --record's cost a frame late in a long show, --clock-out's jitter
+    if args.rest[:1] in (["accent"], ["soak"], ["record"], ["clock"]):
         bench = importlib.import_module(f".bench.{args.rest[0]}", __package__)
         return int(bench.run(list(args.rest[1:])))
     return int(engine.run(list(args.rest)))

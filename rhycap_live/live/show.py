@@ -41,6 +41,7 @@ from ..run.clock import WallClock
 from ..run.loop import RunSummary, run_frames
 from ..run.sinks import SinkFactory
 from ..run.source import EventSource, PortEvents, Source, conductor_for
+from .clock_out import clock_out_sink
 from .ports import PortInput, pick_api
 from .sinks import DrumsOutSink, RecorderSink, TerminalReport
 
@@ -56,6 +57,7 @@ class LiveOptions:
     drums_out: str | None = None
     #: ``--osc-in``: where to listen for OSC commands (``osc.endpoint.Target``).
     osc_in: Target | None = None
+    clock_out: str | None = None
 
 
 class StopOnSignal:
@@ -123,7 +125,7 @@ def run_live(
     # the MIDI API is picked once (each try opens a client), and only when a port needs it
     # (None: no part of this run opens a port)
     midi_in = ports is None and bool(live.ports or live.virtual)
-    needs_api = midi_in or live.drums_out is not None
+    needs_api = midi_in or live.drums_out is not None or live.clock_out is not None
     api = pick_api(live.midi_api)[1] if needs_api else None
     opener = ports if ports is not None else open_ports(live, api)
     plays = [play] if play is not None else []
@@ -157,6 +159,8 @@ def run_live(
             drums = live.drums_out
             out_api = _picked(api)
             sinks.append(lambda: DrumsOutSink(out_api, drums, cursor, conductor, mapping, clock))
+        if live.clock_out is not None:
+            sinks.append(clock_out_sink(_picked(api), live.clock_out, conductor, clock))
         sinks.append(lambda: TerminalReport(inputs, conductor))
         show = Show(
             director,
