@@ -205,7 +205,7 @@ def assemble(
         header = {**header, "tail_distance": director.tail_distance}
         if stage is not None:
             header["stage"] = trace.stage_header(stage, director.body.radius)
-        made.append(lambda: TraceSink(path, options.fps, director, header))
+        made.append(lambda: TraceSink(path, options.fps, director, header, source.trace_lines))
     made += export_sinks(options.exports, director, options.fps, summary.glb, summary.bvh)
     if options.osc_out:
         targets, rate, conductor = options.osc_out, options.osc_rate, source.conductor

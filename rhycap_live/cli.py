@@ -309,6 +309,25 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="[HOST:]PORT",
         help="take commands as OSC over UDP (docs/osc.md) on PORT of 127.0.0.1, or of HOST",
     )
+    live.add_argument(
+        "--link",
+        action="store_true",
+        help="join the Ableton Link session on this network: its tempo and beat are the grid "
+        "(docs/link.md; needs the extra rhycap_live[link])",
+    )
+    live.add_argument(
+        "--link-quantum",
+        type=_number("--link-quantum", 0, 64, True),
+        default=4.0,
+        metavar="BEATS",
+        help="beats in a Link bar, the phase shared with the session (default 4)",
+    )
+    live.add_argument(
+        "--link-start-stop",
+        action="store_true",
+        help="with --link: follow the session's start/stop (a --play starts on the bar the "
+        "session starts on, and waits while it is stopped)",
+    )
     _add_api_option(live)
     _add_run_options(live)
 
@@ -614,9 +633,16 @@ def cmd_ports(args: argparse.Namespace) -> int:
 def cmd_live(args: argparse.Namespace) -> int:
     from .app import load_plays
     from .formats.bundled import PLAY, resolve
+    from .live.link_session import LinkOptions, load_link
     from .live.show import LiveOptions, run_live
 
     _check_outputs(args)
+    link = None
+    if args.link:
+        load_link()  # one line and exit 2 when the optional binding is missing
+        link = LinkOptions(args.link_quantum, args.link_start_stop)
+    elif args.link_start_stop:
+        raise ArgumentError("--link-start-stop", "", "needs --link")
     mapping = _mapping(args.mapping)
     play = load_plays([resolve(PLAY, args.play)])[0] if args.play is not None else None
     if not args.port and not args.virtual and args.osc_in is None:
@@ -637,6 +663,7 @@ def cmd_live(args: argparse.Namespace) -> int:
         args.drums_out,
         args.osc_in,
         clock_out=args.clock_out,
+        link=link,
     )
     summary = run_live(mapping, play, _options(args), live, view)
     print(f"live: {summary.hits} hits, {summary.actions} actions in {summary.seconds:.1f} s")

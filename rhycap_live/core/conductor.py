@@ -7,10 +7,12 @@ newer hit can still replace a waiting one; a mapped hit's accent, ``core.accent`
 with the next ``due`` at the hit's own time). Pure and deterministic: times come in with
 the events.
 
-The grid is the MIDI clock while one runs, else a free grid at the tempo of ``--tempo``, a
+The grid is the MIDI clock while one runs, else an Ableton Link session's grid when the show
+follows one (``follow_link``), else a free grid at the tempo of ``--tempo``, a
 play, a recording's tempo map or tap tempo (``tempo_source`` says which). A recording's
 tempo map (``follow_tempo_map``) holds like a running clock: taps and the tempo keys do not
-move it (they say so once in ``messages``); a clock in the file still wins over it.
+move it (they say so once in ``messages``); a clock in the file still wins over it. While
+Link holds the grid a tempo we set (a tap, the tempo keys) is proposed to the session.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from .commands import (
     play_commands,
 )
 from .events import MidiEvent
+from .link_grid import LinkGrid, LinkSample
 from .mapping import Binding, Mapping, accent_kind
 from .quantiser import Quantiser, Scheduled
 from .remote import InputEvent, Level, Point, RemoteCommand
@@ -157,27 +160,47 @@ class Conductor:
         self.tempo_map: tuple[tuple[float, float], ...] = ()
         self._told: set[str] = set()
         self._map_holds = ""
+        #: The Link session's grid when the show follows one (``follow_link``).
+        self.link: LinkGrid | None = None
 
     # -- the grid ----------------------------------------------------------------------
 
     @property
-    def grid(self) -> ClockFollower | FreeGrid:
-        """The clock while it runs (or holds after a loss), else the free grid."""
-        return self.clock if self.clock.running else self.free
+    def grid(self) -> ClockFollower | LinkGrid | FreeGrid:
+        """The clock while it runs (or holds after a loss), else Link's grid when the show
+        follows a session, else the free grid."""
+        if self.clock.running:
+            return self.clock
+        return self.free if self.link is None else self.link
+
+    def follow_link(self, sample: LinkSample) -> None:
+        """Take what the edge read of the Link session (``LinkGrid.feed``); from the first
+        sample on Link holds the grid whenever no MIDI clock runs."""
+        if self.link is None:
+            raise ValueError("follow_link needs a LinkGrid in Conductor.link")
+        self.link.feed(sample)
+        if not self.clock.running:
+            self.tempo_source = "link"
 
     def bpm(self, t: float) -> float:
         return self.grid.bpm(t)
 
     def tempo_since(self, t: float) -> float:
-        """When the tempo in force at ``t`` began, seconds: the free grid's last change (a
-        tap's time, not the frame's), or ``t`` itself while a clock runs."""
-        return t if self.clock.running else self.free.changed_at(t)
+        """When the tempo in force at ``t`` began, seconds: the free grid's (or Link's) last
+        change (a tap's time, not the frame's), or ``t`` itself while a clock runs."""
+        if self.clock.running:
+            return t
+        return (self.free if self.link is None else self.link).changed_at(t)
 
     def set_tempo(self, t: float, bpm: float, source: str) -> None:
-        """A new free-grid tempo from ``t`` (the ``+``/``-`` keys, a tap); ignored, with a
-        message the first time, while a tempo map holds the grid."""
+        """A new tempo from ``t`` (the ``+``/``-`` keys, a tap): proposed to the Link session
+        while it holds the grid, else the free grid's; ignored, with a message the first
+        time, while a tempo map holds the grid."""
         if self.tempo_map:
             self.tell(f"tempo change ignored: {self._map_holds}")
+            return
+        if self.link is not None and not self.clock.running:
+            self.link.propose(t, bpm)
             return
         self.free.set_tempo(t, bpm)
         self.tempo_source = source
@@ -431,14 +454,17 @@ class Conductor:
             return
         index, _ = self.grid.nearest_line(event.t)
         bar = -(-index // BAR) * BAR
-        start = self._line_time(bar)
+        start = self.line_time(bar)
         settings = PlaySettings(tempo_bpm=self.grid.bpm(event.t))
         self._ready.extend(play_commands(play, start, [lion], settings, source="phrase"))
 
-    def _line_time(self, index: int) -> float:
-        """When sixteenth line ``index`` falls (a stopped clock: the free grid's)."""
+    def line_time(self, index: int) -> float:
+        """When sixteenth line ``index`` falls, seconds (a stopped clock: Link's or the free
+        grid's)."""
         time = self.clock.line_time(index) if self.clock.running else None
-        return self.free.line_time(index) if time is None else time
+        if time is None:
+            time = (self.free if self.link is None else self.link).line_time(index)
+        return time
 
 
 def _pad_hit(event: InputEvent, mapping: Mapping) -> tuple[MidiEvent, Binding, int, str] | None:

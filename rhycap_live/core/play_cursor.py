@@ -2,7 +2,9 @@
 
 Column ``c`` of the play starts on grid line ``c``: with MIDI clock running, line 0 is the
 first clock after Start and a Song Position Pointer moves the play with it; without clock,
-line 0 is the start of the show. A Start (the line index going back) plays it again from
+line 0 is the start of the show; following Ableton Link, line 0 is a Link bar (``core.link_grid``:
+the session's next bar, or with start/stop sync the bar its transport started on, the play
+waiting while the session is stopped). A Start (the line index going back) plays it again from
 the top. Its actions go to the director, its beat tracks (for ``--drums-out``) become MIDI
 messages on the same lines. Pure: the grid and the time come in.
 """
@@ -14,10 +16,13 @@ from typing import Generic, TypeVar
 
 from .commands import ActionCommand, PlaySettings
 from .drum_notes import hit_sound
+from .link_grid import LinkGrid
 from .script import ActionKind, Play, ScriptAction
 from .tempo import ClockFollower, FreeGrid
 
 T = TypeVar("T")
+#: The grids a live show's conductor may hold (``Conductor.grid``).
+LiveGrid = ClockFollower | LinkGrid | FreeGrid
 #: A jump of more lines than this (forward) is a move of the song position, not a slow frame.
 JUMP = 8
 
@@ -60,12 +65,15 @@ class PlayCursor:
         )
 
     @staticmethod
-    def _line(grid: ClockFollower | FreeGrid, t: float) -> tuple[int, float]:
+    def _line(grid: LiveGrid, t: float) -> tuple[int, float]:
         line, line_t = grid.nearest_line(t)
         return (line - 1, line_t) if line_t > t else (line, line_t)
 
-    def due(self, grid: ClockFollower | FreeGrid, t: float) -> list[ActionCommand]:
-        """The actions whose line has come by ``t``."""
+    def due(self, grid: LiveGrid, t: float) -> list[ActionCommand]:
+        """The actions whose line has come by ``t`` (none while a Link session's transport
+        is stopped under start/stop sync)."""
+        if isinstance(grid, LinkGrid) and grid.waiting:
+            return []
         line, line_t = self._line(grid, t)
         ex = self.play.ex if self.settings.ex is None else self.settings.ex
         timing = self.play.timing if self.settings.timing is None else self.settings.timing
@@ -80,10 +88,12 @@ class PlayCursor:
         return out
 
     def sounds(
-        self, grid: ClockFollower | FreeGrid, t: float, notes: Mapping[str, int], channel: int
+        self, grid: LiveGrid, t: float, notes: Mapping[str, int], channel: int
     ) -> list[tuple[float, tuple[int, ...]]]:
         """Note-ons (now) and note-offs (after each hit's sustain) of the beat hits whose
         line has come by ``t``, as ``(t, bytes)``."""
+        if isinstance(grid, LinkGrid) and grid.waiting:
+            return []
         line, _ = self._line(grid, t)
         step = grid.sixteenth(t)
         out: list[tuple[float, tuple[int, ...]]] = []

@@ -20,6 +20,7 @@ from numpy.typing import NDArray
 from ..core.body import JOINTS, LIMBS
 from ..core.conductor import HitRecord
 from ..core.director import ActionRecord, Dancer
+from ..core.link_grid import LinkSample
 from ..core.navigation import PlanRecord
 from ..core.stage import Box, Circle, Obstacle, Stage
 
@@ -183,5 +184,21 @@ def hit_line(h: HitRecord) -> str:
             "velocity": h.velocity,
             "command": h.command,
             "grid_t": None if h.grid_t is None else _t(h.grid_t),
+        }
+    )
+
+
+def link_line(s: LinkSample) -> str:
+    """One ``link`` line: what the show read of an Ableton Link session (``--link``) when
+    its tempo, transport or peer count changed."""
+    return _dumps(
+        {
+            "type": "link",
+            "t": _t(s.t),
+            "beat": round(s.beat, 6),
+            "tempo_bpm": round(s.bpm, 6),
+            "playing": s.playing,
+            "start_beat": None if s.start_beat is None else round(s.start_beat, 6),
+            "peers": s.peers,
         }
     )

@@ -32,6 +32,7 @@ from ..app import (
 )
 from ..core.commands import PlaySettings
 from ..core.latency import InputLatency
+from ..core.link_grid import LinkGrid
 from ..core.mapping import Mapping
 from ..core.play_cursor import PlayCursor
 from ..core.script import Play
@@ -42,6 +43,8 @@ from ..run.loop import RunSummary, run_frames
 from ..run.sinks import SinkFactory
 from ..run.source import EventSource, PortEvents, Source, conductor_for
 from .clock_out import clock_out_sink
+from .link_session import LinkOptions, LinkSession
+from .link_source import LinkedSource
 from .ports import PortInput, pick_api
 from .sinks import DrumsOutSink, RecorderSink, TerminalReport
 
@@ -58,6 +61,8 @@ class LiveOptions:
     #: ``--osc-in``: where to listen for OSC commands (``osc.endpoint.Target``).
     osc_in: Target | None = None
     clock_out: str | None = None
+    #: ``--link``: follow an Ableton Link session (None: no Link).
+    link: LinkOptions | None = None
 
 
 class StopOnSignal:
@@ -119,9 +124,33 @@ def run_live(
     """Run the show until ``options.seconds``, a signal or the window's closing; returns
     what it did. With a ``view`` (the window) port trouble is shown on screen too.
     ``ports`` opens the inputs (default: ``live``'s real ports; tests pass fakes) and
-    ``clock`` is the show's wall clock (default: ``time.monotonic`` from now)."""
+    ``clock`` is the show's wall clock (default: ``time.monotonic`` from now; with
+    ``live.link``, Link's clock, which a clock given must count on too)."""
+    session = None
+    if live.link is not None:
+        bpm = _tempo(play, options.settings)[0]  # ours, the session's while we are alone
+        session = LinkSession(bpm, live.link.quantum, live.link.start_stop)
+        clock = clock if clock is not None else WallClock(session.host_seconds)
     clock = clock if clock is not None else WallClock()
     clock.start()
+    try:
+        return _run_live(mapping, play, options, live, view, ports, clock, session)
+    finally:
+        if session is not None:
+            session.close()
+
+
+def _run_live(
+    mapping: Mapping,
+    play: Play | None,
+    options: RunOptions,
+    live: LiveOptions,
+    view: ViewFactory | None,
+    ports: PortOpener | None,
+    clock: WallClock,
+    session: LinkSession | None,
+) -> RunSummary:
+    """``run_live`` on a started ``clock`` (and in ``session``, when following Link)."""
     # the MIDI API is picked once (each try opens a client), and only when a port needs it
     # (None: no part of this run opens a port)
     midi_in = ports is None and bool(live.ports or live.virtual)
@@ -147,10 +176,22 @@ def run_live(
         },
         "mapping": {"name": mapping.name, "source": mapping.source},
     }
+    if session is not None and live.link is not None:
+        session.at_origin(clock.origin)
+        conductor.link = LinkGrid(bpm, live.link.quantum, live.link.start_stop)
+        header["link"] = {
+            "quantum": live.link.quantum,
+            "start_stop": live.link.start_stop,
+            "host_origin_us": session.host_micros(0.0),
+        }
     with contextlib.ExitStack() as stack:
         inputs = opener(stack, clock)
         latency = InputLatency(options.midi_offset_s, mapping)
-        source = Source(conductor, PortEvents(inputs), cursor, latency)
+        source = (
+            Source(conductor, PortEvents(inputs), cursor, latency)
+            if session is None
+            else LinkedSource(conductor, PortEvents(inputs), cursor, session, latency)
+        )
         sinks: list[SinkFactory] = []
         if live.record is not None:
             record = live.record

@@ -102,6 +102,8 @@ class TerminalReport:
             self.report(f"port {k}", f"port {port.status.name}: {port.status.state}")
         self.report("tempo", f"tempo {c.bpm(t):.0f} BPM ({c.tempo_source}), "
                     f"clock {c.clock.status(t)}")  # fmt: skip
+        if c.link is not None:
+            self.report("link", c.link.status())
         for message in c.messages.since(self.read):
             self.report(f"msg {message}", message)
         self.read = c.messages.told

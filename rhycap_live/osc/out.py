@@ -172,8 +172,9 @@ class OscOut:
 def run_unix_time(clock: Clock | object) -> Callable[[float], float]:
     """Run time -> Unix time on ``clock``: on the wall clock from its origin (run time 0);
     on file time from the moment the first frame is sent (so a replay's bundles keep the
-    file's spacing)."""
-    offset = time.time() - time.monotonic()
+    file's spacing). The wall clock's own ``time`` is read beside ``time.time`` (a show on
+    Ableton Link's clock does not count on ``time.monotonic``)."""
+    offset = time.time() - (clock.time() if isinstance(clock, WallClock) else time.monotonic())
     start: list[float] = []
 
     def unix(t: float) -> float:

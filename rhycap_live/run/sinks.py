@@ -52,11 +52,20 @@ class Display(Protocol):
 
 
 class TraceSink:
-    """``--trace``: the header at once, then per frame its hits, plans, actions and poses."""
+    """``--trace``: the header at once, then per frame the source's own lines (``more``:
+    a Link session's changes), its hits, plans, actions and poses."""
 
     name = "trace"
 
-    def __init__(self, path: Path, fps: float, director: Director, header: dict[str, Any]):
+    def __init__(
+        self,
+        path: Path,
+        fps: float,
+        director: Director,
+        header: dict[str, Any],
+        more: Callable[[], list[str]] = list,
+    ):
+        self.more = more
         self.writer = trace.TraceWriter(path).__enter__()
         try:
             self.writer.write(trace.header_line(fps, director.dancers, header))
@@ -66,6 +75,8 @@ class TraceSink:
 
     def observe(self, frame: Frame, hits: Sequence[HitRecord]) -> None:
         write = self.writer.write
+        for line in self.more():
+            write(line)
         for hit in hits:
             write(trace.hit_line(hit))
         for plan in frame.plans:

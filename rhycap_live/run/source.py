@@ -174,6 +174,11 @@ class Source:
             commands += self.cursor.due(self.conductor.grid, t)
         return commands
 
+    def trace_lines(self) -> list[str]:
+        """Trace lines of what the source read besides events, since the last call (a Link
+        session's changes: ``live.link_source``); none here."""
+        return []
+
     def listen(self) -> bool:
         """While the loop waits: let live ports stamp what arrives (``PortEvents.listen``);
         whether anything came."""

@@ -246,7 +246,8 @@ class Hud:
         w = self.watch
         status = w.status()
         _set(self.tempo, f"{status.tempo_bpm:5.1f} BPM  ({status.tempo_source})")
-        _set(self.where, f"{status.position}   clock: {status.clock}")
+        link = f"   {status.link}" if status.link else ""
+        _set(self.where, f"{status.position}   clock: {status.clock}{link}")
         _set(self.rate, draw_rate_text(self.draw_rate))
         colour = RED if self.draw_rate is not None and self.draw_rate < SLOW_FPS else DIM
         if tuple(self.rate.color) != colour:

@@ -53,6 +53,8 @@ class Status:
     line: int
     clock: str
     ports: tuple[tuple[str, str], ...] = ()
+    #: An Ableton Link session's state (``link: 2 peers``), "" without ``--link``.
+    link: str = ""
 
     @property
     def position(self) -> str:
@@ -135,13 +137,12 @@ class Watch:
         line, line_t = c.grid.nearest_line(t)
         if line_t > t + 1e-9:  # the beat shown is the last line passed, not the next one
             line -= 1
-        return Status(c.bpm(t), c.tempo_source, line, c.clock.status(t), tuple(self.ports()))
+        link = "" if c.link is None else c.link.status()
+        return Status(c.bpm(t), c.tempo_source, line, c.clock.status(t), tuple(self.ports()), link)
 
     def line_time(self, line: int) -> float:
         """When sixteenth line ``line`` falls, seconds (on the conductor's grid)."""
-        c = self.conductor
-        time = c.clock.line_time(line) if c.clock.running else None
-        return c.free.line_time(line) if time is None else time
+        return self.conductor.line_time(line)
 
     def sixteenth(self) -> float:
         """The length of a sixteenth now, seconds."""

@@ -1,0 +1,185 @@
+"""`rhycap-live live --link` against a second, real Ableton Link peer in the test process.
+
+The show runs in a subprocess (its pads a virtual MIDI port over a JACK dummy server); the
+peer is a ``link.Link`` of LinkPython-extern here. Both discover each other over the
+loopback interface. The trace's header gives the Link host time of the show's run time 0,
+so every action the trace lists is put on the peer's own beat grid.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import queue
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+from jack_sender import open_sender
+
+pytestmark = pytest.mark.integration
+
+REPO = Path(__file__).resolve().parents[2]
+#: How far an action may land from the peer's sixteenth line, seconds (the issue's bound).
+ON_GRID_S = 0.002
+QUANTUM = 4.0
+
+
+@pytest.fixture(scope="module")
+def link() -> Any:
+    try:
+        import link as module
+    except ImportError:
+        if os.environ.get("RHYCAP_REQUIRE_SYSTEM") == "1":
+            pytest.fail("no Ableton Link binding (RHYCAP_REQUIRE_SYSTEM=1: CI must have it)")
+        pytest.skip("no Ableton Link binding: pip install -e '.[link]' (make test does)")
+    return module
+
+
+class Lines:
+    """The show's stderr, read as it comes (a thread), so the test can wait for a line."""
+
+    def __init__(self, stream: Any) -> None:
+        self.seen: list[str] = []
+        self._q: queue.Queue[str] = queue.Queue()
+        self._stream = stream
+        self._thread = threading.Thread(target=self._read, args=(stream,), daemon=True)
+        self._thread.start()
+
+    def _read(self, stream: Any) -> None:
+        for line in stream:
+            self._q.put(line)
+
+    def wait_for(self, text: str, timeout: float) -> None:
+        deadline = time.monotonic() + timeout
+        while not any(text in line for line in self.seen):
+            left = deadline - time.monotonic()
+            if left <= 0:
+                raise AssertionError(f"the show never said {text!r}: {self.seen}")
+            with contextlib.suppress(queue.Empty):
+                self.seen.append(self._q.get(timeout=left))
+
+    def rest(self) -> str:
+        """Everything said, once the show has ended (the stream is closed here)."""
+        self._thread.join(timeout=10)
+        self._stream.close()
+        while not self._q.empty():
+            self.seen.append(self._q.get())
+        return "".join(self.seen)
+
+
+def off_grid(state: Any, host_us: float) -> float:
+    """How far (seconds) host time ``host_us`` is from the peer's nearest sixteenth line."""
+    lines = 4.0 * state.beatAtTime(round(host_us), QUANTUM)
+    return (lines - round(lines)) * 60.0 / (4.0 * state.tempo())
+
+
+def wait_until(check: Any, timeout: float) -> float:
+    """Poll ``check()`` every millisecond until true; the seconds it took (``inf``: never)."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if check():
+            return time.monotonic() - t0
+        time.sleep(0.001)
+    return float("inf")
+
+
+def pads(peer: Any, kit: Any, state: Any, n: int) -> None:
+    """``n`` kicks and snares, each 30 ms before a line of the peer's grid ``state``: they
+    wait for their line (or for the dancer's step to end, on a line too)."""
+    for k in range(n):
+        line = math.ceil(4 * state.beatAtTime(peer.clock().micros(), QUANTUM)) + 2
+        at = state.timeAtBeat(line / 4, QUANTUM) - 30_000
+        time.sleep(max(0.0, (at - peer.clock().micros()) * 1e-6))
+        kit.send_message([0x99, 36 if k % 2 == 0 else 38, 100])
+        time.sleep(0.3)
+
+
+def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
+    jack: dict[str, str], link: Any, tmp_path: Path
+) -> None:
+    peer = link.Link(120.0)
+    peer.enabled = True
+    trace = tmp_path / "link.jsonl"
+    show = subprocess.Popen(
+        [sys.executable, "-m", "rhycap_live", "live", "--headless", "--midi-api", "jack",
+         "--virtual", "rhy-link-kit", "--trace", str(trace), "--seconds", "40",
+         "--play", "sneaking_lion", "--link"],
+        cwd=REPO, env=jack, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    err = Lines(show.stderr)
+    try:
+        err.wait_for("link: 1 peer", 20)
+        assert wait_until(lambda: peer.numPeers() == 1, 5) < 5
+        time.sleep(0.5)  # the show takes the session's timeline (its first bar comes)
+        kit = open_sender("rhy-link-kit", "jack")
+        before = peer.captureAppSessionState()  # the peer's grid until it changes tempo
+        pads(peer, kit, before, 6)
+        # the peer changes the tempo: our grid follows
+        state = peer.captureAppSessionState()
+        changed_us = peer.clock().micros()
+        state.setTempo(90.0, changed_us)
+        peer.commitAppSessionState(state)
+        after = peer.captureAppSessionState()
+        time.sleep(1.0)  # within which our grid follows
+        pads(peer, kit, after, 6)
+        # our taps (the General MIDI cowbell, 150 BPM) reach the peer
+        taps: list[float] = []
+        seen: float | None = None  # when the peer first had another tempo than 90
+        for _ in range(6):
+            kit.send_message([0x99, 56, 100])
+            taps.append(time.monotonic())
+            while time.monotonic() < taps[-1] + 0.4:
+                if seen is None and abs(peer.captureAppSessionState().tempo() - 90.0) > 1:
+                    seen = time.monotonic()
+                time.sleep(0.001)
+        time.sleep(0.5)
+        peer_bpm = peer.captureAppSessionState().tempo()
+        kit.close_port()
+    finally:
+        show.send_signal(signal.SIGINT)
+        show.wait(timeout=30)
+    stderr = err.rest()
+    assert show.returncode == 0, stderr
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    origin_us = lines[0]["link"]["host_origin_us"]
+
+    def host(t: float) -> float:
+        return origin_us + 1e6 * t
+
+    links = [x for x in lines if x["type"] == "link"]
+    joined = next(x["t"] for x in links if x["peers"] == 1)
+    changed_t = (changed_us - origin_us) * 1e-6
+    actions = [x for x in lines if x["type"] == "action" and x["dancer"] == 0]
+    on_before = [a for a in actions if joined + 0.5 < a["t_start"] and a["t_end"] < changed_t]
+    assert {a["source"] for a in on_before} == {"play", "midi"}, on_before
+    offsets = [off_grid(before, host(a[k])) for a in on_before for k in ("t_start", "t_end")]
+    # after the peer's change, until our taps change the tempo again
+    first_tap_t = next(x["t"] for x in lines if x["type"] == "hit" and x["command"] == "tap")
+    on_after = [a for a in actions if changed_t + 1.0 < a["t_start"] and a["t_end"] < first_tap_t]
+    assert on_after, "no action between the peer's tempo change and our taps"
+    offsets += [off_grid(after, host(a[k])) for a in on_after for k in ("t_start", "t_end")]
+    worst = max(abs(x) for x in offsets)
+    print(
+        f"\n{len(offsets)} action starts and ends, worst {1e3 * worst:.3f} ms off the peer's grid"
+    )
+    assert worst < ON_GRID_S
+    # the peer's tempo reached our grid within a second
+    followed = next(x for x in links if abs(x["tempo_bpm"] - 90.0) < 0.01)
+    delay = host(followed["t"]) * 1e-6 - changed_us * 1e-6
+    print(f"peer's tempo on our grid after {1e3 * delay:.1f} ms")
+    assert 0.0 <= delay < 1.0
+    # ours reached the peer: the tapped tempo, the one our grid has
+    ours = links[-1]["tempo_bpm"]
+    assert seen is not None, "the peer never heard our taps' tempo"
+    print(f"tapped {ours:.3f} BPM; the peer has {peer_bpm:.3f}, "
+          f"{1e3 * (seen - taps[3]):.1f} ms after the 4th tap was sent")  # fmt: skip
+    assert ours == pytest.approx(150.0, abs=2.0)
+    assert peer_bpm == pytest.approx(ours, abs=0.01)
