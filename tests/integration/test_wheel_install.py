@@ -203,3 +203,12 @@ def test_the_demo_renders_a_short_video(install: Install, empty: Path) -> None:
     assert count == frame_count(2.0, 30.0)
     assert "Audio: aac" in probe(empty / video)
     assert (empty / "out/demo/demo.glb").read_bytes()[:4] == b"glTF"
+
+
+def test_link_without_the_extra_says_how_to_install_it(install: Install, empty: Path) -> None:
+    result = install.cli("live", "--link", "--virtual", "kit", "--headless", cwd=empty)
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1
+    assert "--link: Ableton Link is not installed: pip install 'rhycap_live[link]'" in (
+        result.stderr
+    )
