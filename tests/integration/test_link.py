@@ -24,6 +24,8 @@ from typing import Any
 import pytest
 from jack_sender import open_sender
 
+from rhycap_live.formats.play import load_play
+
 pytestmark = pytest.mark.integration
 
 REPO = Path(__file__).resolve().parents[2]
@@ -183,3 +185,48 @@ def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
           f"{1e3 * (seen - taps[3]):.1f} ms after the 4th tap was sent")  # fmt: skip
     assert ours == pytest.approx(150.0, abs=2.0)
     assert peer_bpm == pytest.approx(ours, abs=0.01)
+
+
+def test_with_start_stop_sync_the_play_starts_on_the_bar_the_session_starts_on(
+    jack: dict[str, str], link: Any, tmp_path: Path
+) -> None:
+    peer = link.Link(110.0)
+    peer.startStopSyncEnabled = True
+    peer.enabled = True
+    trace = tmp_path / "start.jsonl"
+    show = subprocess.Popen(
+        [sys.executable, "-m", "rhycap_live", "live", "--headless", "--midi-api", "jack",
+         "--virtual", "rhy-link-start", "--trace", str(trace), "--seconds", "40",
+         "--play", "sneaking_lion", "--link", "--link-start-stop"],
+        cwd=REPO, env=jack, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    err = Lines(show.stderr)
+    try:
+        err.wait_for("link: 1 peer, stopped", 20)
+        time.sleep(1.5)  # stopped: the play waits
+        state = peer.captureAppSessionState()
+        asked_us = peer.clock().micros()
+        state.setIsPlayingAndRequestBeatAtTime(True, asked_us, 0.0, QUANTUM)  # as a DAW does
+        peer.commitAppSessionState(state)
+        started = peer.captureAppSessionState()
+        err.wait_for("link: 1 peer\n", 5)
+        time.sleep(3.0)
+    finally:
+        show.send_signal(signal.SIGINT)
+        show.wait(timeout=30)
+    stderr = err.rest()
+    assert show.returncode == 0, stderr
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    origin_us = lines[0]["link"]["host_origin_us"]
+    plays = [x for x in lines if x["type"] == "action" and x["source"] == "play"]
+    assert plays, "the play never started"
+    first = origin_us + 1e6 * plays[0]["t_start"]
+    assert first > asked_us  # nothing of the play while the session was stopped
+    bar_us = started.timeAtBeat(0.0, QUANTUM)  # where the peer put beat 0: its bar
+    column = round(4 * started.beatAtTime(round(first), QUANTUM))
+    want_us = started.timeAtBeat(column / 4, QUANTUM)
+    print(f"\nstart asked {1e-3 * (bar_us - asked_us):.1f} ms before the bar; the play's first "
+          f"action (column {column}) {1e-3 * (first - want_us):+.3f} ms off its line")  # fmt: skip
+    assert abs(first - want_us) < 1e3 * ON_GRID_S
+    play = load_play(REPO / "plays" / "sneaking_lion.toml")
+    assert column == min(a.column for a in [*play.stance, *play.gesture])  # from the top
