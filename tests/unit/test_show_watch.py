@@ -10,6 +10,7 @@ import numpy as np
 from rhycap_live.app import build_director
 from rhycap_live.core.commands import PlaySettings, script_commands
 from rhycap_live.core.conductor import Conductor
+from rhycap_live.core.link_grid import LinkGrid, LinkSample
 from rhycap_live.core.mapping import Mapping
 from rhycap_live.formats.play import load_play
 from rhycap_live.formats.stage import load_stage
@@ -84,3 +85,14 @@ def test_the_conductors_messages_are_read_not_taken() -> None:
     watch.observe(watch.director.advance(0.25), [])
     assert watch.shown_messages() == ["phrase plays/x.toml: not found"]
     assert list(watch.conductor.messages) == ["phrase plays/x.toml: not found"]
+
+
+def test_the_hud_says_who_holds_the_grid_and_links_peers() -> None:
+    watch = watched(0.0)
+    assert watch.status().link == ""  # no --link
+    watch.conductor.link = LinkGrid(92.0)
+    watch.conductor.follow_link(LinkSample(0.0, 2.0, 128.0, peers=2))
+    status = watch.status()
+    assert (status.tempo_bpm, status.tempo_source, status.link) == (128.0, "link", "link: 2 peers")
+    assert status.line == -8  # line 0 on the bar at beat 4, two beats on
+    assert watch.line_time(0) == 2 * 60 / 128
