@@ -227,6 +227,6 @@ def test_with_start_stop_sync_the_play_starts_on_the_bar_the_session_starts_on(
     want_us = started.timeAtBeat(column / 4, QUANTUM)
     print(f"\nstart asked {1e-3 * (bar_us - asked_us):.1f} ms before the bar; the play's first "
           f"action (column {column}) {1e-3 * (first - want_us):+.3f} ms off its line")  # fmt: skip
-    assert abs(first - want_us) < 1e3 * ON_GRID_S
+    assert abs(first - want_us) < 1e6 * ON_GRID_S  # microseconds
     play = load_play(REPO / "plays" / "sneaking_lion.toml")
     assert column == min(a.column for a in [*play.stance, *play.gesture])  # from the top
