@@ -3,10 +3,13 @@ tests/integration/test_osc_out.py)."""
 
 from __future__ import annotations
 
+import time
+
 import pytest
 
 from rhycap_live.formats.errors import UserInputError
-from rhycap_live.osc.out import Target, action_name, parse_target
+from rhycap_live.osc.out import Target, action_name, parse_target, run_unix_time
+from rhycap_live.run.clock import WallClock
 
 
 def test_a_target_is_host_and_port() -> None:
@@ -55,3 +58,11 @@ def test_osc_out_tags_on_the_windows_clock_when_the_run_has_none() -> None:
     time.sleep(0.05)
     assert osc.unix_time(0.0) == pytest.approx(time.time() - 0.05, abs=0.01)
     osc.close(False)
+
+
+def test_time_tags_count_on_the_wall_clocks_own_time() -> None:
+    """A show on another clock than ``time.monotonic`` (``--link``: Link's) tags its
+    bundles from that clock."""
+    clock = WallClock(lambda: time.monotonic() + 5000.0, started=True)
+    unix = run_unix_time(clock)
+    assert unix(clock.now()) == pytest.approx(time.time(), abs=0.01)
