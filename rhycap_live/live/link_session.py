@@ -80,8 +80,14 @@ class LinkSession:
         return float(self._clock.micros()) * 1e-6
 
     def at_origin(self, origin: float) -> None:
-        """Run time 0 is host time ``origin`` seconds (the run clock's origin)."""
+        """Run time 0 is host time ``origin`` seconds (the run clock's origin). Asks Link for
+        beat 0 there (Link's quantised launch): alone in a session we get it, so the grid's
+        line 0 is the show's start, as without Link; with peers the session's phase is kept
+        and beat 0 falls on its next bar."""
         self.origin = origin
+        state = self.link.captureAppSessionState()
+        state.requestBeatAtTime(0.0, self.host_micros(0.0), self.quantum)
+        self.link.commitAppSessionState(state)
 
     def host_micros(self, t: float) -> int:
         """Host time of run time ``t``, microseconds (Link's unit)."""
