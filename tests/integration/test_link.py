@@ -18,6 +18,7 @@ import subprocess
 import sys
 import threading
 import time
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +44,24 @@ def link() -> Any:
             pytest.fail("no Ableton Link binding (RHYCAP_REQUIRE_SYSTEM=1: CI must have it)")
         pytest.skip("no Ableton Link binding: pip install -e '.[link]' (make test does)")
     return module
+
+
+@pytest.fixture
+def new_peer(link: Any) -> Iterator[Any]:
+    """Makes a Link peer in the test process (``new_peer(bpm)``, enabled); each leaves the
+    session when the test ends."""
+    made: list[Any] = []
+
+    def make(bpm: float, start_stop: bool = False) -> Any:
+        peer = link.Link(bpm)
+        peer.startStopSyncEnabled = start_stop
+        peer.enabled = True
+        made.append(peer)
+        return peer
+
+    yield make
+    for peer in made:
+        peer.enabled = False
 
 
 class Lines:
@@ -77,6 +96,32 @@ class Lines:
         return "".join(self.seen)
 
 
+@contextlib.contextmanager
+def linked_show(env: dict[str, str], port: str, trace: Path, *extra: str) -> Iterator[Lines]:
+    """``live --link`` with the virtual port ``port`` and ``trace`` (and ``extra``) in a
+    subprocess until the block ends (then SIGINT, as Ctrl-C); yields its stderr."""
+    show = subprocess.Popen(
+        [sys.executable, "-m", "rhycap_live", "live", "--headless", "--midi-api", "jack",
+         "--virtual", port, "--trace", str(trace), "--seconds", "40",
+         "--play", "sneaking_lion", "--link", *extra],
+        cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    err = Lines(show.stderr)
+    try:
+        yield err
+    finally:
+        show.send_signal(signal.SIGINT)
+        show.wait(timeout=30)
+        said = err.rest()
+    assert show.returncode == 0, said
+
+
+def read_trace(trace: Path) -> tuple[list[dict[str, Any]], float]:
+    """The trace's lines and the Link host time of its run time 0, microseconds."""
+    lines = [json.loads(x) for x in trace.read_text().splitlines()]
+    return lines, lines[0]["link"]["host_origin_us"]
+
+
 def off_grid(state: Any, host_us: float) -> float:
     """How far (seconds) host time ``host_us`` is from the peer's nearest sixteenth line."""
     lines = 4.0 * state.beatAtTime(round(host_us), QUANTUM)
@@ -105,19 +150,11 @@ def pads(peer: Any, kit: Any, state: Any, n: int) -> None:
 
 
 def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
-    jack: dict[str, str], link: Any, tmp_path: Path
+    jack: dict[str, str], new_peer: Any, tmp_path: Path
 ) -> None:
-    peer = link.Link(120.0)
-    peer.enabled = True
+    peer = new_peer(120.0)
     trace = tmp_path / "link.jsonl"
-    show = subprocess.Popen(
-        [sys.executable, "-m", "rhycap_live", "live", "--headless", "--midi-api", "jack",
-         "--virtual", "rhy-link-kit", "--trace", str(trace), "--seconds", "40",
-         "--play", "sneaking_lion", "--link"],
-        cwd=REPO, env=jack, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    err = Lines(show.stderr)
-    try:
+    with linked_show(jack, "rhy-link-kit", trace) as err:
         err.wait_for("link: 1 peer", 20)
         assert wait_until(lambda: peer.numPeers() == 1, 5) < 5
         time.sleep(0.5)  # the show takes the session's timeline (its first bar comes)
@@ -145,13 +182,7 @@ def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
         time.sleep(0.5)
         peer_bpm = peer.captureAppSessionState().tempo()
         kit.close_port()
-    finally:
-        show.send_signal(signal.SIGINT)
-        show.wait(timeout=30)
-    stderr = err.rest()
-    assert show.returncode == 0, stderr
-    lines = [json.loads(x) for x in trace.read_text().splitlines()]
-    origin_us = lines[0]["link"]["host_origin_us"]
+    lines, origin_us = read_trace(trace)
 
     def host(t: float) -> float:
         return origin_us + 1e6 * t
@@ -188,20 +219,11 @@ def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
 
 
 def test_with_start_stop_sync_the_play_starts_on_the_bar_the_session_starts_on(
-    jack: dict[str, str], link: Any, tmp_path: Path
+    jack: dict[str, str], new_peer: Any, tmp_path: Path
 ) -> None:
-    peer = link.Link(110.0)
-    peer.startStopSyncEnabled = True
-    peer.enabled = True
+    peer = new_peer(110.0, start_stop=True)
     trace = tmp_path / "start.jsonl"
-    show = subprocess.Popen(
-        [sys.executable, "-m", "rhycap_live", "live", "--headless", "--midi-api", "jack",
-         "--virtual", "rhy-link-start", "--trace", str(trace), "--seconds", "40",
-         "--play", "sneaking_lion", "--link", "--link-start-stop"],
-        cwd=REPO, env=jack, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
-    err = Lines(show.stderr)
-    try:
+    with linked_show(jack, "rhy-link-start", trace, "--link-start-stop") as err:
         err.wait_for("link: 1 peer, stopped", 20)
         time.sleep(1.5)  # stopped: the play waits
         state = peer.captureAppSessionState()
@@ -211,13 +233,7 @@ def test_with_start_stop_sync_the_play_starts_on_the_bar_the_session_starts_on(
         started = peer.captureAppSessionState()
         err.wait_for("link: 1 peer\n", 5)
         time.sleep(3.0)
-    finally:
-        show.send_signal(signal.SIGINT)
-        show.wait(timeout=30)
-    stderr = err.rest()
-    assert show.returncode == 0, stderr
-    lines = [json.loads(x) for x in trace.read_text().splitlines()]
-    origin_us = lines[0]["link"]["host_origin_us"]
+    lines, origin_us = read_trace(trace)
     plays = [x for x in lines if x["type"] == "action" and x["source"] == "play"]
     assert plays, "the play never started"
     first = origin_us + 1e6 * plays[0]["t_start"]
