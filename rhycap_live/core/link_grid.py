@@ -47,6 +47,9 @@ SAME_TEMPO_BPM = 1e-3
 #: two frames moves the beat by (change / 60) x (frame period), 0.03 beats for 100 BPM at
 #: 60 fps.
 JUMP_BEATS = 0.125
+#: The tempos a Link session takes, BPM (Link clamps to them; ``propose`` does so first, so
+#: the grid and the session agree).
+LINK_BPM_RANGE = (20.0, 999.0)
 
 
 @dataclass(frozen=True)
@@ -115,8 +118,10 @@ class LinkGrid:
 
     def propose(self, t: float, bpm: float) -> None:
         """Our tempo ``bpm`` from ``t`` seconds (a tap, the tempo keys, OSC): the grid takes
-        it at once (the beat at ``t`` is kept) and keeps it for the session."""
+        it at once (the beat at ``t`` is kept) and keeps it for the session; clamped to
+        ``LINK_BPM_RANGE`` as Link clamps it."""
         _check_bpm(bpm)
+        bpm = min(max(bpm, LINK_BPM_RANGE[0]), LINK_BPM_RANGE[1])
         self._beat = self.beat_at(t)
         self._t, self._bpm, self._changed_at = t, bpm, t
         self.proposals.append((t, bpm))

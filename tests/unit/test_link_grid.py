@@ -70,6 +70,8 @@ def test_our_tempo_keeps_the_beat_and_waits_for_the_session() -> None:
     assert grid.bpm(1.0) == 90.0 and grid.changed_at(2.0) == 1.0
     assert grid.take_proposals() == [(1.0, 90.0)]
     assert grid.take_proposals() == []
+    grid.propose(2.0, 5000.0)  # as Link clamps it
+    assert grid.take_proposals() == [(2.0, 999.0)] and grid.bpm(2.0) == 999.0
     assert grid.status() == "link: 1 peer"
 
 
