@@ -16,8 +16,9 @@ PURE = (CORE, PACKAGE / "scene")
 def test_core_imports_no_edge_library() -> None:
     code = (
         "import sys, rhycap_live.core, rhycap_live.core.director, rhycap_live.formats.play, "
-        "rhycap_live.scene.lion_model, rhycap_live.formats.gltf; "
-        "print(','.join(m for m in ('mido', 'rtmidi', 'pyglet', 'OpenGL') if m in sys.modules))"
+        "rhycap_live.scene.lion_model, rhycap_live.formats.gltf, rhycap_live.core.link_grid; "
+        "print(','.join(m for m in ('mido', 'rtmidi', 'pyglet', 'OpenGL', 'link', '_link') "
+        "if m in sys.modules))"
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
