@@ -147,6 +147,13 @@ class LinkGrid:
         """Link's beat at ``t`` seconds, run on from the newest sample."""
         return self._beat + (t - self._t) * self._bpm / 60.0
 
+    def at(self, t: float) -> LinkSample:
+        """The grid's idea of the session at ``t`` seconds, as a sample: its beat and tempo
+        there, the newest sample's transport and peers (what we told the session, for the
+        trace)."""
+        s = self.sample if self.sample is not None else LinkSample(t, 0.0, self._bpm)
+        return LinkSample(t, self.beat_at(t), self._bpm, s.playing, s.start_beat, s.peers)
+
     def changed_at(self, t: float) -> float:
         """When the tempo now in force was set or first read, seconds (``t`` is accepted
         for symmetry with ``FreeGrid.changed_at``)."""

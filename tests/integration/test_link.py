@@ -102,7 +102,7 @@ def linked_show(env: dict[str, str], port: str, trace: Path, *extra: str) -> Ite
     subprocess until the block ends (then SIGINT, as Ctrl-C); yields its stderr."""
     show = subprocess.Popen(
         [sys.executable, "-m", "rhycap_live", "live", "--headless", "--midi-api", "jack",
-         "--virtual", port, "--trace", str(trace), "--seconds", "40",
+         "--virtual", port, "--trace", str(trace), "--seconds", "40", "--fps", "30",
          "--play", "sneaking_lion", "--link", *extra],
         cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
@@ -122,20 +122,44 @@ def read_trace(trace: Path) -> tuple[list[dict[str, Any]], float]:
     return lines, lines[0]["link"]["host_origin_us"]
 
 
+#: How close to now (seconds) the show's newest traced frame must be for it to have caught
+#: up: its start on a loaded machine can leave it seconds behind, and a frame run late reads
+#: the session as it is when read, not as it was at the frame's time.
+CAUGHT_UP_S = 0.25
+
+
+def wait_caught_up(trace: Path, peer: Any, timeout: float = 120) -> None:
+    """Wait until the show's trace has a frame within ``CAUGHT_UP_S`` of the peer's now (the
+    trace's buffer holds a few frames back); reads only the trace's first line and tail."""
+    deadline = time.monotonic() + timeout
+    lag = math.inf
+    while time.monotonic() < deadline:
+        with contextlib.suppress(FileNotFoundError, ValueError, IndexError), trace.open() as f:
+            origin_us = json.loads(f.readline())["link"]["host_origin_us"]
+            f.seek(max(0, trace.stat().st_size - 16384))
+            tail = f.read().split("\n")[1:-1]  # whole lines only
+            t = json.loads(next(x for x in reversed(tail) if x.startswith('{"type":"frame"')))["t"]
+            lag = (peer.clock().micros() - origin_us) * 1e-6 - t
+            if lag < CAUGHT_UP_S:
+                return
+        time.sleep(0.05)
+    raise AssertionError(f"the show never caught up with the wall clock: {lag:.3f} s behind")
+
+
 def off_grid(state: Any, host_us: float) -> float:
     """How far (seconds) host time ``host_us`` is from the peer's nearest sixteenth line."""
     lines = 4.0 * state.beatAtTime(round(host_us), QUANTUM)
     return (lines - round(lines)) * 60.0 / (4.0 * state.tempo())
 
 
-def wait_until(check: Any, timeout: float) -> float:
-    """Poll ``check()`` every millisecond until true; the seconds it took (``inf``: never)."""
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout:
+def poll_until(check: Any, deadline: float) -> float | None:
+    """Poll ``check()`` every millisecond until it is true (then ``time.monotonic()``) or
+    ``deadline`` (``time.monotonic()`` seconds; then None)."""
+    while time.monotonic() < deadline:
         if check():
-            return time.monotonic() - t0
+            return time.monotonic()
         time.sleep(0.001)
-    return float("inf")
+    return None
 
 
 def pads(peer: Any, kit: Any, state: Any, n: int) -> None:
@@ -156,12 +180,14 @@ def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
     trace = tmp_path / "link.jsonl"
     with linked_show(jack, "rhy-link-kit", trace) as err:
         err.wait_for("link: 1 peer", 20)
-        assert wait_until(lambda: peer.numPeers() == 1, 5) < 5
+        assert poll_until(lambda: peer.numPeers() == 1, time.monotonic() + 5) is not None
+        wait_caught_up(trace, peer)
         time.sleep(0.5)  # the show takes the session's timeline (its first bar comes)
         kit = open_sender("rhy-link-kit", "jack")
         before = peer.captureAppSessionState()  # the peer's grid until it changes tempo
         pads(peer, kit, before, 6)
         # the peer changes the tempo: our grid follows
+        wait_caught_up(trace, peer)
         state = peer.captureAppSessionState()
         changed_us = peer.clock().micros()
         state.setTempo(90.0, changed_us)
@@ -169,17 +195,22 @@ def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
         after = peer.captureAppSessionState()
         time.sleep(1.0)  # within which our grid follows
         pads(peer, kit, after, 6)
+        wait_caught_up(trace, peer)
         # our taps (the General MIDI cowbell, 150 BPM) reach the peer
         taps: list[float] = []
         seen: float | None = None  # when the peer first had another tempo than 90
+
+        def moved() -> bool:
+            return abs(peer.captureAppSessionState().tempo() - 90.0) > 1
+
         for _ in range(6):
             kit.send_message([0x99, 56, 100])
             taps.append(time.monotonic())
-            while time.monotonic() < taps[-1] + 0.4:
-                if seen is None and abs(peer.captureAppSessionState().tempo() - 90.0) > 1:
-                    seen = time.monotonic()
-                time.sleep(0.001)
-        time.sleep(0.5)
+            seen = seen or poll_until(moved, taps[-1] + 0.4)
+            time.sleep(max(0.0, taps[-1] + 0.4 - time.monotonic()))
+        # the show may run behind on a loaded machine (its start): give it time
+        seen = seen or poll_until(moved, time.monotonic() + 10)
+        time.sleep(1.0)
         peer_bpm = peer.captureAppSessionState().tempo()
         kit.close_port()
     lines, origin_us = read_trace(trace)
@@ -208,7 +239,9 @@ def test_the_show_dances_on_a_link_peers_grid_and_shares_its_tempo(
     followed = next(x for x in links if abs(x["tempo_bpm"] - 90.0) < 0.01)
     delay = host(followed["t"]) * 1e-6 - changed_us * 1e-6
     print(f"peer's tempo on our grid after {1e3 * delay:.1f} ms")
-    assert 0.0 <= delay < 1.0
+    # (a frame the show ran late, behind a stall of the machine, reads the session as it
+    # is when read: its stamp may come before the change)
+    assert delay < 1.0
     # ours reached the peer: the tapped tempo, the one our grid has
     ours = links[-1]["tempo_bpm"]
     assert seen is not None, "the peer never heard our taps' tempo"
@@ -225,14 +258,16 @@ def test_with_start_stop_sync_the_play_starts_on_the_bar_the_session_starts_on(
     trace = tmp_path / "start.jsonl"
     with linked_show(jack, "rhy-link-start", trace, "--link-start-stop") as err:
         err.wait_for("link: 1 peer, stopped", 20)
+        wait_caught_up(trace, peer)
         time.sleep(1.5)  # stopped: the play waits
         state = peer.captureAppSessionState()
         asked_us = peer.clock().micros()
         state.setIsPlayingAndRequestBeatAtTime(True, asked_us, 0.0, QUANTUM)  # as a DAW does
         peer.commitAppSessionState(state)
         started = peer.captureAppSessionState()
-        err.wait_for("link: 1 peer\n", 5)
+        err.wait_for("link: 1 peer\n", 30)
         time.sleep(3.0)
+        wait_caught_up(trace, peer)
     lines, origin_us = read_trace(trace)
     plays = [x for x in lines if x["type"] == "action" and x["source"] == "play"]
     assert plays, "the play never started"

@@ -59,19 +59,19 @@ def run(tmp_path: Path, name: str) -> tuple[list[dict[str, Any]], ScriptedSessio
     return [json.loads(x) for x in trace.read_text().splitlines()], session
 
 
-def test_one_sample_a_frame_and_our_tempo_before_the_next(tmp_path: Path) -> None:
+def test_one_sample_a_frame_and_our_tempo_in_the_frame_that_took_it(tmp_path: Path) -> None:
     lines, session = run(tmp_path, "a.jsonl")
     samples = [t for kind, t, _ in session.asked if kind == "sample"]
     assert samples == [k / 60 for k in range(181)]  # once a frame, though asked twice
     proposals = [(i, t, bpm) for i, (kind, t, bpm) in enumerate(session.asked) if kind != "sample"]
     assert [round(bpm, 6) for _, _, bpm in proposals] == [150.0, 150.0]  # the 4th and 5th taps
-    for i, t, _ in proposals:  # handed over by the frame after the tap's, before its sample
-        assert session.asked[i + 1][0] == "sample" and t < session.asked[i + 1][1] <= t + 2 / 60
+    for i, t, _ in proposals:  # handed over in the frame that took the tap, after its sample
+        assert session.asked[i - 1][0] == "sample" and t <= session.asked[i - 1][1] < t + 1 / 60
     links = [x for x in lines if x["type"] == "link"]
     assert [(x["t"], x["tempo_bpm"], x["peers"]) for x in links] == [
         (0.0, 120.0, 0),
         (1.0, 120.0, 1),
-        (round(session.asked[proposals[0][0] + 1][1], 6), 150.0, 1),  # the sample after
+        (round(proposals[0][1], 6), 150.0, 1),  # from the fourth tap's time
     ]
     order = [x["type"] for x in lines]
     assert order.index("link") == 1  # the first, before the first frame
