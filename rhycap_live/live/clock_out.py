@@ -307,10 +307,14 @@ class ClockOutSink:
 
 def wall_origin(clock: object) -> float | None:
     """Run time 0 of ``clock`` on ``time.monotonic``: a started ``WallClock``'s origin,
-    else None (not started yet, or not the wall clock)."""
+    else None (not started yet, or not the wall clock). A clock on another time base (a
+    ``--link`` show counts on Link's clock, ``CLOCK_MONOTONIC_RAW`` on Linux) is moved onto
+    ``time.monotonic`` by the offset between the two now."""
     if isinstance(clock, WallClock):
         with contextlib.suppress(RuntimeError):  # not started yet
-            return clock.origin
+            if clock.time is time.monotonic:
+                return clock.origin
+            return clock.origin + time.monotonic() - clock.time()
     return None
 
 

@@ -4,6 +4,7 @@ change mid-beat. Pure: the plan is stepped by hand, as the sender steps it."""
 from __future__ import annotations
 
 import itertools
+import time
 
 import pytest
 
@@ -21,6 +22,8 @@ from rhycap_live.core.clock_out import (
     song_position,
 )
 from rhycap_live.core.tempo import ClockFollower, FreeGrid
+from rhycap_live.live.clock_out import wall_origin
+from rhycap_live.run.clock import WallClock
 
 
 def run_plan(plan: ClockOutPlan, maps: list[tuple[float, PulseMap]], until: float) -> list[Send]:
@@ -218,3 +221,14 @@ def test_pulse_map_anchor_is_the_next_line() -> None:
     assert m.first_at(1.01) == 6 * 8 + 1
     assert m.time(m.first_at(1.01)) >= 1.01
     assert m.time(m.first_at(1.01) - 1) < 1.01
+
+
+def test_the_origin_of_a_clock_on_another_time_base_is_given_on_time_monotonic() -> None:
+    """A ``--link`` show's clock counts on Link's clock, not ``time.monotonic``."""
+    plain = WallClock(started=True)
+    assert wall_origin(plain) == plain.origin
+    other = WallClock(lambda: time.monotonic() + 5000.0, started=True)
+    origin = wall_origin(other)
+    assert origin is not None
+    assert origin == pytest.approx(other.origin - 5000.0, abs=0.001)
+    assert wall_origin(WallClock()) is None  # not started
