@@ -281,3 +281,45 @@ def test_with_start_stop_sync_the_play_starts_on_the_bar_the_session_starts_on(
     assert abs(first - want_us) < 1e6 * ON_GRID_S  # microseconds
     play = load_play(REPO / "plays" / "sneaking_lion.toml")
     assert column == min(a.column for a in [*play.stance, *play.gesture])  # from the top
+
+
+def test_clock_out_sends_the_sessions_beat_as_midi_clock(
+    jack: dict[str, str], new_peer: Any, tmp_path: Path
+) -> None:
+    """``--link --clock-out``: the pulses (24 a quarter) fall on the peer's beat grid. They
+    are stamped here on arrival (an RtMidi callback, on Link's clock), so a little late."""
+    import rtmidi
+
+    peer = new_peer(120.0)
+    listener = rtmidi.MidiIn(rtmidi.API_UNIX_JACK, "rhycap-test-clock-listener")
+    listener.ignore_types(timing=False)
+    clocks: list[float] = []
+
+    def heard(message: Any, data: Any) -> None:
+        if message[0][0] == 0xF8:
+            clocks.append(time.clock_gettime(time.CLOCK_MONOTONIC_RAW))
+
+    listener.set_callback(heard)
+    trace = tmp_path / "clock.jsonl"
+    name = "rhy-clock-from-link"
+    with linked_show(jack, "rhy-link-clock-kit", trace, "--clock-out", name) as err:
+        err.wait_for("link: 1 peer", 20)
+        ports = listener.get_ports
+        assert poll_until(lambda: any(name in p for p in ports()), time.monotonic() + 20)
+        listener.open_port(next(i for i, p in enumerate(ports()) if name in p))
+        wait_caught_up(trace, peer)
+        clocks.clear()  # from here on: the show keeps time, on the session's timeline
+        time.sleep(4.0)
+        heard_now = list(clocks)
+    listener.close_port()
+    state = peer.captureAppSessionState()
+    offsets = sorted(
+        (p - round(p)) * 60.0 / (24.0 * state.tempo())
+        for p in (24.0 * state.beatAtTime(round(1e6 * t), QUANTUM) for t in heard_now)
+    )
+    assert len(offsets) > 48  # 48 a second at 120 BPM (a loaded machine loses some on the way)
+    median = offsets[len(offsets) // 2]
+    within = sum(abs(x) < 0.003 for x in offsets) / len(offsets)
+    print(f"\n{len(offsets)} pulses: {1e3 * offsets[0]:.3f} .. {1e3 * offsets[-1]:.3f} ms off the "
+          f"peer's grid, median {1e3 * median:.3f}, {100 * within:.0f}% within 3 ms")  # fmt: skip
+    assert 0.0 <= median < 0.002 and within >= 0.9
