@@ -24,6 +24,7 @@ from typing import Any
 
 import pytest
 from jack_sender import open_sender
+from test_clock_out_jack import server_trouble
 
 from rhycap_live.formats.play import load_play
 
@@ -284,7 +285,10 @@ def test_with_start_stop_sync_the_play_starts_on_the_bar_the_session_starts_on(
 
 
 def test_clock_out_sends_the_sessions_beat_as_midi_clock(
-    jack: dict[str, str], new_peer: Any, tmp_path: Path
+    jack: dict[str, str],
+    new_peer: Any,
+    tmp_path: Path,
+    tmp_path_factory: pytest.TempPathFactory,
 ) -> None:
     """``--link --clock-out``: the pulses (24 a quarter) fall on the peer's beat grid. They
     are stamped here on arrival (an RtMidi callback, on Link's clock), so a little late."""
@@ -294,10 +298,14 @@ def test_clock_out_sends_the_sessions_beat_as_midi_clock(
     listener = rtmidi.MidiIn(rtmidi.API_UNIX_JACK, "rhycap-test-clock-listener")
     listener.ignore_types(timing=False)
     clocks: list[float] = []
+    transport: list[tuple[int, float]] = []  # (status, when) of Start, Continue, Stop
 
     def heard(message: Any, data: Any) -> None:
+        now = time.clock_gettime(time.CLOCK_MONOTONIC_RAW)
         if message[0][0] == 0xF8:
-            clocks.append(time.clock_gettime(time.CLOCK_MONOTONIC_RAW))
+            clocks.append(now)
+        elif message[0][0] in (0xFA, 0xFB, 0xFC):
+            transport.append((message[0][0], now))
 
     listener.set_callback(heard)
     trace = tmp_path / "clock.jsonl"
@@ -309,6 +317,7 @@ def test_clock_out_sends_the_sessions_beat_as_midi_clock(
         listener.open_port(next(i for i, p in enumerate(ports()) if name in p))
         wait_caught_up(trace, peer)
         clocks.clear()  # from here on: the show keeps time, on the session's timeline
+        trouble = server_trouble(tmp_path_factory)
         time.sleep(4.0)
         heard_now = list(clocks)
     listener.close_port()
@@ -317,9 +326,20 @@ def test_clock_out_sends_the_sessions_beat_as_midi_clock(
         (p - round(p)) * 60.0 / (24.0 * state.tempo())
         for p in (24.0 * state.beatAtTime(round(1e6 * t), QUANTUM) for t in heard_now)
     )
-    assert len(offsets) > 48  # 48 a second at 120 BPM (a loaded machine loses some on the way)
+    # 48 a second at 120 BPM, none lost, from when the transport ran (it starts on a bar
+    # after the show's first frame, which a loaded machine makes late)
+    began = max((when for status, when in transport if status != 0xFC), default=heard_now[0])
+    ran = heard_now[-1] - max(began, heard_now[0])
+    assert len(offsets) > 48 and len([t for t in heard_now if t >= began]) >= 48 * ran - 2
     median = offsets[len(offsets) // 2]
     within = sum(abs(x) < 0.003 for x in offsets) / len(offsets)
     print(f"\n{len(offsets)} pulses: {1e3 * offsets[0]:.3f} .. {1e3 * offsets[-1]:.3f} ms off the "
           f"peer's grid, median {1e3 * median:.3f}, {100 * within:.0f}% within 3 ms")  # fmt: skip
+    late_cycles = server_trouble(tmp_path_factory) - trouble
+    if late_cycles and not (0.0 <= median < 0.002 and within >= 0.9):
+        # a loaded machine: the dummy server ran cycles late, and the pulses were stamped
+        # in a callback it ran late (the clock out's own jitter: test_clock_out_jack.py)
+        pytest.xfail(f"the JACK server logged {late_cycles} late cycles while the pulses "
+                     f"were heard (median {1e3 * median:.3f} ms off, {100 * within:.0f}% "
+                     "within 3 ms)")  # fmt: skip
     assert 0.0 <= median < 0.002 and within >= 0.9
