@@ -8,7 +8,7 @@ trace or a recording shows them as they were sent. Beyond the pads' commands:
 ========================  ===================================================
 text                      what it does
 ========================  ===================================================
-``tempo BPM``             the free grid's tempo from now (``TEMPO_RANGE``)
+``tempo BPM``             the tempo from now (``TEMPO_RANGE``), as a tap sets it
 ``exaggeration R``        the lion's run-time exaggeration, R in 0..1
 ``timing R``              the lion's run-time timing, R in 0..1
 ``goal X Z``              the lion's goal at the point (X, Z), metres
