@@ -127,7 +127,13 @@ class StepMotion:
         clearance: PF1 ``clear``: lateral clearance of the free foot from the stance foot when
             it passes round it, metres.
         stamp: PF3: toes up (heel first) as the foot comes down, radians.
-        touch_hover: PF3 ``touch``: ankle height above standing height before the sweep.
+        touch_hover: PF3 ``touch``: ankle height above standing height as the foot comes
+            down over its place (the settle puts it flat).
+        skim: PF3 where the foot comes down away from its place (the triangle step's, beside
+            the stance foot, a sweep carries it on): how far its sole stays above the floor,
+            so that it sweeps through the air and comes down only over its place, metres.
+            More than PF1's 3 cm test of a foot already down, which would put it on the
+            floor and slide it there.
     """
 
     shift_bias: Range = (0.32, 0.08)
@@ -137,6 +143,7 @@ class StepMotion:
     clearance: Range = (0.22, 0.34)
     stamp: Range = (radians(0), radians(18))
     touch_hover: Range = (0.02, 0.0)
+    skim: float = 0.04
 
 
 STEP = StepMotion()

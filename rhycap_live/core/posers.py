@@ -46,6 +46,8 @@ MIN_PELVIS = 0.6
 LIFT_BELOW_PELVIS = 0.42
 #: How far the pelvis moves towards its new place while the free foot lands (PF3).
 LANDING_SHIFT = 0.5
+#: PF3: a free foot farther than this from its place comes down only to skim, metres.
+SKIM_AWAY = 0.01
 
 
 @dataclass(frozen=True)
@@ -313,10 +315,13 @@ def pf2_lift_leg(pose: Array, ctx: StepContext, node: Node) -> Array:
 
 def pf3_lower_leg(pose: Array, ctx: StepContext, node: Node) -> Array:
     """PF3: the free foot comes down to the floor where it is; when extreme it lands heel
-    first (toes up, the ankle raised so the heel just touches) like a stamp."""
+    first (toes up, the ankle raised so the heel just touches) like a stamp. A foot that is
+    not over its place yet (the triangle step's, beside the stance foot: the sweep carries it
+    on) comes down only to skim the floor, so that it never slides along it."""
     out = pose.copy()
     stamp = lerp(STEP.stamp, ctx.e)
-    hover = lerp(STEP.touch_hover, ctx.e)
+    away = np.hypot(*(_xz(pose, ctx.free) - ctx.free_target[:, [0, 2]]).T) > SKIM_AWAY
+    hover = np.where(away, STEP.skim, lerp(STEP.touch_hover, ctx.e))
     heel_lift = 0.09 * np.sin(stamp)
     _set(out, ctx.free, kp.FOOT_Y, ctx.free_target[:, 1] + hover + heel_lift)
     _set(out, ctx.free, kp.FOOT_PITCH, ctx.free_pitch - stamp)
