@@ -15,7 +15,10 @@ bones point along local -y. No iteration: a handful of numpy calls for any ``M``
 
 Unreachable targets (too far, too near for the hinge range, or an end orientation beyond
 its cone) are clamped to the nearest reachable pose and flagged in ``IKSolution.clamped``;
-the result is never NaN.
+the result is never NaN. With ``soft=True`` the last of the reach is eased instead
+(``core.reach``): a target within ``REACH`` of the farthest reach (or the nearest) is
+reached exactly, one past it is approached smoothly, so the elbow or knee never snaps
+straight (or shut); the flag still marks a target that was out of reach.
 """
 
 from __future__ import annotations
@@ -26,6 +29,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from .reach import REACH, soft_lower, soft_upper
 from .rotations import axis_angle, cross, norm, normalize
 
 Array = NDArray[np.float64]
@@ -101,6 +105,14 @@ def reach_range(chain: LimbChain) -> tuple[Array, Array]:
     return reach(chain.hinge_max), reach(chain.hinge_min)
 
 
+def soft_reach(dist: Array, lo: Array, hi: Array) -> Array:
+    """Reach distances ``(M,)`` eased into ``[lo, hi]`` (metres): ``dist`` itself from
+    ``lo / REACH`` to ``REACH * hi``, beyond that approaching the limit smoothly (never quite
+    straight, never quite folded shut), continuous in ``dist`` with its first derivative."""
+    far = soft_upper(dist, hi, (1.0 - REACH) * hi)
+    return soft_lower(far, lo, (1.0 / REACH - 1.0) * lo)
+
+
 def _perpendicular(v: Array) -> Array:
     """Some unit vector perpendicular to each unit ``v`` ``(M, 3)``."""
     helper = np.where(np.abs(v[:, 1:2]) < 0.9, [[0.0, 1.0, 0.0]], [[1.0, 0.0, 0.0]])
@@ -134,6 +146,7 @@ def solve(
     target_rot: Array,
     pole: Array,
     swivel: Array | float = 0.0,
+    soft: bool = False,
 ) -> IKSolution:
     """Solve ``M`` limbs at once.
 
@@ -147,14 +160,16 @@ def solve(
             perpendicular to the limb axis).
         swivel: ``(M,)`` or scalar extra turn of the elbow/knee about the root-target axis,
             radians, positive by the right-hand rule about root->target.
+        soft: ease the reach distance into the limb's range (:func:`soft_reach`) rather than
+            clamping it.
     """
     lo, hi = chain.reach
     d = target - root
     dist = norm(d)
     down = parent_rot @ _DOWN
     axis = normalize(d, fallback=down)
-    reach = np.clip(dist, lo, hi)
-    clamped = np.abs(reach - dist) > _REACH_TOL
+    clamped = (dist > hi + _REACH_TOL) | (dist < lo - _REACH_TOL)
+    reach = np.clip(soft_reach(dist, lo, hi) if soft else dist, lo, hi)
 
     a, b = chain.upper, chain.lower
     cos_hinge = np.clip((reach * reach - a * a - b * b) / (2.0 * a * b), -1.0, 1.0)
