@@ -205,6 +205,8 @@ class HandMotion:
 
     push_reach: Range = (0.44, 0.54)
     push_rise: Range = (radians(8), radians(25))
+    #: the highest the arms push the head (elevation; a push-up on a push-up rises no more)
+    push_top: float = radians(60)
     pull_reach: Range = (0.28, 0.22)
     pull_lean: Range = (radians(-2), radians(-10))
     spin_roll: Range = (radians(18), radians(45))

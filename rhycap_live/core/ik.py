@@ -18,7 +18,9 @@ its cone) are clamped to the nearest reachable pose and flagged in ``IKSolution.
 the result is never NaN. With ``soft=True`` the last of the reach is eased instead
 (``core.reach``): a target within ``REACH`` of the farthest reach (or the nearest) is
 reached exactly, one past it is approached smoothly, so the elbow or knee never snaps
-straight (or shut); the flag still marks a target that was out of reach.
+straight (or shut); the flag still marks a target that was out of reach. ``ease_end``
+does the same for the end joints' orientation where it is a wish (a foot's pitch): turned
+back gradually into the cone, and not flagged.
 """
 
 from __future__ import annotations
@@ -36,6 +38,8 @@ Array = NDArray[np.float64]
 
 _DOWN = np.array([0.0, -1.0, 0.0])
 _REACH_TOL = 1e-9
+#: How gradually an eased end joint (``solve``'s ``ease_end``) comes to its cone, radians.
+END_EASE = 0.15
 
 
 @dataclass(frozen=True)
@@ -119,13 +123,25 @@ def _perpendicular(v: Array) -> Array:
     return normalize(cross(v, helper))
 
 
-def _limit_rotation(m: Array, max_angle: Array) -> tuple[Array, NDArray[np.bool_]]:
-    """Rotations ``(M, 3, 3)`` with their angle capped at ``max_angle`` ``(M,)``."""
+def _limit_rotation(
+    m: Array, max_angle: Array, ease: NDArray[np.bool_] | None = None
+) -> tuple[Array, NDArray[np.bool_]]:
+    """Rotations ``(M, 3, 3)`` with their angle capped at ``max_angle`` ``(M,)``, and where
+    each was over it; the rows ``ease`` (``(M,)``, optional) are eased under the cap over
+    its last ``END_EASE`` radians instead (``core.reach.soft_upper``) and never count as
+    over."""
     trace = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]  # np.trace's sum, in its order
     cos = np.clip((trace - 1.0) * 0.5, -1.0, 1.0)
     angle = np.arccos(cos)
     over = angle > max_angle + 1e-12
-    if not np.any(over):
+    target = np.minimum(angle, max_angle)
+    change = over
+    if ease is not None:
+        eased = soft_upper(angle, max_angle, END_EASE)
+        target = np.where(ease, eased, target)
+        change = np.where(ease, angle > max_angle - END_EASE, over)
+        over = over & ~ease
+    if not np.any(change):
         return m, over
     skew = np.stack([m[:, 2, 1] - m[:, 1, 2], m[:, 0, 2] - m[:, 2, 0], m[:, 1, 0] - m[:, 0, 1]], -1)
     # Near a half turn the skew part vanishes; the axis is then the dominant column of R + I.
@@ -134,8 +150,8 @@ def _limit_rotation(m: Array, max_angle: Array) -> tuple[Array, NDArray[np.bool_
         sym, np.argmax(np.linalg.norm(sym, axis=1), axis=1)[:, None, None], axis=2
     )[:, :, 0]
     axis = normalize(np.where((np.linalg.norm(skew, axis=1) > 1e-6)[:, None], skew, col))
-    capped = axis_angle(axis, np.minimum(angle, max_angle))
-    return np.where(over[:, None, None], capped, m), over
+    capped = axis_angle(axis, target)
+    return np.where(change[:, None, None], capped, m), over
 
 
 def solve(
@@ -147,6 +163,7 @@ def solve(
     pole: Array,
     swivel: Array | float = 0.0,
     soft: bool = False,
+    ease_end: NDArray[np.bool_] | None = None,
 ) -> IKSolution:
     """Solve ``M`` limbs at once.
 
@@ -162,6 +179,9 @@ def solve(
             radians, positive by the right-hand rule about root->target.
         soft: ease the reach distance into the limb's range (:func:`soft_reach`) rather than
             clamping it.
+        ease_end: ``(M,)`` limbs whose end orientation is a wish rather than a constraint
+            (a foot's pitch and turn-out): eased into the end joint's cone, turned back
+            about its own axis over the last ``END_EASE`` radians, and not flagged.
     """
     lo, hi = chain.reach
     d = target - root
@@ -201,7 +221,8 @@ def solve(
     lower_dir = lower_rot @ _DOWN
     end = mid + b[:, None] * lower_dir
 
-    end_local, over = _limit_rotation(np.swapaxes(lower_rot, 1, 2) @ target_rot, chain.end_max)
+    asked = np.swapaxes(lower_rot, 1, 2) @ target_rot
+    end_local, over = _limit_rotation(asked, chain.end_max, ease_end)
     return IKSolution(
         root_local=np.swapaxes(parent_rot, 1, 2) @ upper_rot,
         hinge=hinge,

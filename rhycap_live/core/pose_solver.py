@@ -22,9 +22,11 @@ from numpy.typing import NDArray
 
 from . import fk, ik
 from . import keypose as kp
-from .accent import FACE, accented_bend
+from .accent import FACE, TAIL_BEND_MAX, accented_bend
 from .body import INDEX, LIMBS, Body
-from .rotations import rot_x, rot_y, rot_z
+from .posers import MIN_PELVIS
+from .reach import REACH, distance_floor, pelvis_ceiling, pitch_to_reach, soft_lower, soft_upper
+from .rotations import norm, rot_x, rot_y, rot_z
 
 Array = NDArray[np.float64]
 
@@ -36,6 +38,15 @@ HANDLES = np.array([[0.19, -0.06, -0.10], [-0.19, -0.06, -0.10]])
 BELT = np.array([[0.16, 0.02, -0.09], [-0.16, 0.02, -0.09]])
 #: Elbow pole directions in the frame of the upper body's heading: out, down, a little back.
 ELBOW_POLES = np.array([[0.7, -1.0, -0.35], [-0.7, -1.0, -0.35]])
+#: How gradually the reach limits come in (``core.reach``): the pelvis sinks over its last
+#: this many metres above the feet's limit, the follower's chest bends over this many
+#: radians, the lion head is held out over this many metres.
+#: The limbs (l_arm, r_arm, l_leg, r_leg) whose end orientation the key poses wish rather
+#: than require: a foot's pitch and turn-out, eased into what the ankle allows.
+_FEET = np.array([False, False, True, True])
+PELVIS_EASE = 0.03
+LEAN_EASE = 0.08
+REACH_EASE = 0.02
 
 
 @dataclass(frozen=True)
@@ -111,6 +122,12 @@ class PoseBatch:
             return np.zeros((len(rows), len(FACE)))
         out: Array = self.face[rows]
         return out
+
+
+def off_rows(body: Body, joints: tuple[int, ...]) -> Array:
+    """``(len(joints), 3)`` the rest offsets of ``joints`` from their parents, metres."""
+    out: Array = np.array(body.offsets[list(joints)])
+    return out
 
 
 def limb_chains(body: Body, n: int) -> ik.LimbChain:
@@ -228,6 +245,12 @@ class PoseSolver:
             self.grip,
         )
         self._some: dict[bytes, _Rows] = {}
+        near, far = self.chains.reach
+        arm, leg = LIMBS[0], LIMBS[2]
+        self._arm_near, self._arm_far = float(near[0]), float(far[0])
+        self._leg_far = float(far[2])
+        self._shoulders = off_rows(body, (arm.root, LIMBS[1].root))
+        self._hips = off_rows(body, (leg.root, LIMBS[3].root))
 
     def _rows(self, rows: NDArray[np.int_] | None) -> _Rows:
         """The constants of dancers ``rows`` (all when None), made once per set of rows."""
@@ -240,6 +263,31 @@ class PoseSolver:
                 self._some.clear()
             got = self._some[key] = self._all.take(rows)
         return got
+
+    def _kept_height(self, lower: Array, pelvis_rot: Array) -> Array:
+        """The pelvis heights ``(M,)`` of key poses ``lower (M, LOWER)`` (pelvis rotations
+        ``(M, 3, 3)``), sunk where a foot would be out of reach: eased under the highest
+        pelvis both legs allow at ``REACH`` of their length, never below ``MIN_PELVIS``
+        (a foot too far for any height stays out of reach, and is flagged)."""
+        hips = np.einsum("nij,kj->nki", pelvis_rot, self._hips)
+        hips[..., 0] += lower[:, None, 0]
+        hips[..., 2] += lower[:, None, 2]
+        ankles = np.stack([lower[:, b : b + 3] for b in kp.FOOT_BASE], axis=1)
+        ceiling = np.maximum(pelvis_ceiling(hips, ankles, REACH * self._leg_far), MIN_PELVIS)
+        return soft_upper(lower[:, kp.PELVIS_Y], ceiling, PELVIS_EASE)
+
+    def _belt_lean(self, belt: Array, chest_pos: Array, yaw: Array, c: _Rows, lean: Array) -> Array:
+        """A follower's lean ``(M,)`` bent further forward where his hands would not reach
+        the belt ``belt (M, 2, 3)`` (from his chest at ``chest_pos (M, 3)``, heading
+        ``yaw (M,)``): eased over the least bend that brings both within ``REACH`` of an
+        arm's length, within his chest's range (``TAIL_BEND_MAX``)."""
+        points = np.einsum("nji,nkj->nki", rot_y(yaw), belt - chest_pos[:, None, :])
+        shoulders = np.broadcast_to(self._shoulders, belt.shape)
+        pitch = pitch_to_reach(shoulders, points, REACH * self._arm_far)
+        base = np.arctan2(c.pelvis_tilt[:, 2, 1], c.pelvis_tilt[:, 1, 1]) + c.chest_pitch
+        bent = soft_lower(lean, pitch - base, LEAN_EASE)
+        out: Array = np.minimum(bent, np.maximum(lean, TAIL_BEND_MAX - c.chest_pitch))
+        return out
 
     def solve(
         self,
@@ -265,22 +313,34 @@ class PoseSolver:
         yaw = lower[:, kp.PELVIS_YAW]
         pelvis_rot = rot_y(yaw) @ c.pelvis_tilt
         root = lower[:, kp.PELVIS].copy()
+        # The pelvis sinks as far as the feet's reach needs (every frame, between key poses
+        # too); a follower's hands find his leader's belt where the leader's pelvis is.
+        root[:, 1] = self._kept_height(lower, pelvis_rot)
+        led = everyone[c.lead]  # each dancer's leader's key pose (a carrier's own)
+        if rows is None:
+            led_pelvis = root[c.lead]
+        else:
+            led_rot = rot_y(led[:, kp.PELVIS_YAW]) @ self._all.pelvis_tilt[c.lead]
+            led_pelvis = led[:, kp.PELVIS].copy()
+            led_pelvis[:, 1] = self._kept_height(led, led_rot)
 
         carry = c.carriers[:, None, None]
         az, el = upper[:, kp.AZIMUTH], upper[:, kp.ELEVATION]
-        led = everyone[c.lead]  # each dancer's leader's key pose (a carrier's own)
         # A follower leans in when the leader draws ahead and straightens when he comes
         # back, so that his hands keep hold of the belt.
         gap = np.hypot(*(led[:, [0, 2]] - lower[:, [0, 2]]).T)
         lean = np.clip(FOLLOW_LEAN * (gap - self.hold_distance), -0.35, 0.45)
         if bend is not None:
             lean = lean + accented_bend(c.chest_pitch + lean, bend)
+        chest_pos = root + pelvis_rot @ off[INDEX["chest"]]
+        lead_rot = rot_y(led[:, kp.PELVIS_YAW])
+        belt = led_pelvis[:, None, :] + np.einsum("nij,kj->nki", lead_rot, BELT)
+        lean = np.where(c.carriers, lean, self._belt_lean(belt, chest_pos, yaw, c, lean))
         chest_local = np.where(
             carry, rot_y(0.35 * az) @ rot_x(upper[:, kp.LEAN]), rot_x(c.chest_pitch + lean)
         )
         head_local = np.where(carry, rot_y(0.3 * az) @ rot_x(-0.3 * el), c.head_tilt)
         chest_world = pelvis_rot @ chest_local
-        chest_pos = root + pelvis_rot @ off[INDEX["chest"]]
         shoulder_mid = chest_pos + chest_world @ np.array([0.0, off[INDEX["l_shoulder"], 1], 0.0])
 
         # Lion head (carriers) or the leader's belt (followers): hand targets (N, 2, 3).
@@ -288,13 +348,25 @@ class PoseSolver:
         head_turn = rot_y(head_yaw)
         head_dir = head_turn @ np.array([0.0, 0.0, 1.0])
         head_dir = np.cos(el)[:, None] * head_dir + np.sin(el)[:, None] * np.array([0.0, 1.0, 0.0])
-        head_centre = shoulder_mid + upper[:, kp.REACH, None] * head_dir
         head_rot = head_turn @ rot_x(upper[:, kp.PITCH] - 0.5 * el) @ rot_z(-upper[:, kp.ROLL])
-        lead_rot = rot_y(led[:, kp.PELVIS_YAW])
-        hold_centre = np.where(carry[:, :, 0], head_centre, led[:, kp.PELVIS])
+        # The arms keep the head out from the chest: the elbows never fold shut.
+        handles = np.einsum("nij,kj->nki", head_rot, HANDLES)
+        shoulders = chest_pos[:, None, :] + np.einsum("nij,kj->nki", chest_world, self._shoulders)
+        nearest = distance_floor(
+            shoulder_mid[:, None, :] + handles - shoulders, head_dir, self._arm_near / REACH
+        )
+        head_reach = soft_lower(upper[:, kp.REACH], nearest, REACH_EASE)
+        head_centre = shoulder_mid + head_reach[:, None] * head_dir
+        hold_centre = np.where(carry[:, :, 0], head_centre, led_pelvis)
         hold_rot = np.where(carry, head_rot, lead_rot)
         grips = c.grips
         hands = hold_centre[:, None, :] + np.einsum("nij,nkj->nki", hold_rot, grips)
+        # A belt beyond even the bent chest's reach: the hands slide along their line to it.
+        to_hand = hands - shoulders
+        length = norm(to_hand)
+        slid = soft_upper(length, REACH * self._arm_far, REACH_EASE)
+        scale = np.where(carry[:, :, 0] | (length <= 0.0), 1.0, slid / np.maximum(length, 1e-12))
+        hands = shoulders + to_hand * scale[..., None]
         # A follower's hands point the way he reaches: towards the leader, whichever way the
         # leader's pelvis has turned.
         reach = led[:, [0, 2]] - lower[:, [0, 2]]
@@ -330,6 +402,8 @@ class PoseSolver:
             target.reshape(-1, 3),
             target_rot.reshape(-1, 3, 3),
             poles.reshape(-1, 3),
+            soft=True,
+            ease_end=np.tile(_FEET, n),
         )
         local = np.empty((n, len(off), 3, 3))
         local[:, INDEX["pelvis"]] = pelvis_rot

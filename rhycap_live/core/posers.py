@@ -36,6 +36,7 @@ from numpy.typing import NDArray
 from . import keypose as kp
 from .action_graph import Node
 from .forms import AIM_DIRECTIONS, HANDS, REST_HEAD, STEP, lerp
+from .reach import REACH, soft_upper
 from .rotations import rot_x, rot_y
 
 Array = NDArray[np.float64]
@@ -191,7 +192,7 @@ def _foot_caps(pose: Array, ctx: StepContext, feet: tuple[int, ...]) -> list[Arr
     """The highest pelvis ``(M,)`` for each listed foot alone (see :func:`pelvis_height_cap`;
     the pelvis rotation made once for all of them)."""
     rot = rot_y(pose[:, kp.PELVIS_YAW]) @ rot_x(ctx.pelvis_pitch)
-    reach = 0.995 * ctx.leg_reach
+    reach = REACH * ctx.leg_reach
     out = []
     for index in feet:
         hip = rot @ ctx.hip_offsets[index]
@@ -202,8 +203,59 @@ def _foot_caps(pose: Array, ctx: StepContext, feet: tuple[int, ...]) -> list[Arr
     return out
 
 
+def _inside(point: Array, centre: Array, radius: Array) -> NDArray[np.bool_]:
+    """``(M, K)`` whether each of ``K`` candidate points ``(M, K, 2)`` lies in both discs
+    ``centre (M, 2, 2)``, ``radius (M, 2)``."""
+    gap = np.linalg.norm(point[:, :, None, :] - centre[:, None, :, :], axis=-1)
+    out: NDArray[np.bool_] = np.all(gap <= radius[:, None, :] + 1e-9, axis=-1)
+    return out
+
+
+def keep_near(pose: Array, ctx: StepContext) -> Array:
+    """The key poses ``(M, LOWER)`` with each pelvis moved (horizontally, the least it
+    can) to where both hips are within reach of their ankles at the destination stance's
+    depth (``ctx.pelvis_height``): a dancer shifts his weight only as far as his other leg
+    still reaches without sinking below the stance. Where no place serves both feet, the
+    pelvis goes between them, short of each by the same share of its reach (the pelvis
+    then sinks further, see :func:`_cap`)."""
+    m = pose.shape[0]
+    rot = rot_y(pose[:, kp.PELVIS_YAW]) @ rot_x(ctx.pelvis_pitch)
+    hips = np.stack([rot @ ctx.hip_offsets[k] for k in (kp.LEFT, kp.RIGHT)], axis=1)
+    ankles = np.stack([pose[:, b : b + 3] for b in kp.FOOT_BASE], axis=1)  # (M, 2, 3)
+    reach = REACH * ctx.leg_reach
+    depth = ctx.pelvis_height[:, None] + hips[..., 1] - ankles[..., 1]
+    radius = np.sqrt(np.maximum(reach * reach - np.maximum(depth, 0.0) ** 2, 0.0))
+    centre = ankles[..., [0, 2]] - hips[..., [0, 2]]  # pelvis places right over each ankle
+    here = pose[:, [0, 2]]
+    # candidates: where it is, its projection onto each disc, the two corners of the lens
+    towards = here[:, None, :] - centre
+    dist = np.linalg.norm(towards, axis=-1)
+    unit = towards / np.maximum(dist, 1e-12)[..., None]
+    onto = np.where((dist > radius)[..., None], centre + radius[..., None] * unit, here[:, None])
+    axis = centre[:, 1] - centre[:, 0]
+    apart = np.maximum(np.linalg.norm(axis, axis=-1), 1e-12)
+    along = (apart**2 + radius[:, 0] ** 2 - radius[:, 1] ** 2) / (2.0 * apart)
+    half = np.sqrt(np.maximum(radius[:, 0] ** 2 - along**2, 0.0))
+    u = axis / apart[:, None]
+    normal = np.stack([-u[:, 1], u[:, 0]], axis=-1)
+    foot = centre[:, 0] + along[:, None] * u
+    corners = np.stack([foot + half[:, None] * normal, foot - half[:, None] * normal], axis=1)
+    cands = np.concatenate([here[:, None], onto, corners], axis=1)  # (M, 5, 2)
+    ok = _inside(cands, centre, radius)
+    cost = np.where(ok, np.linalg.norm(cands - here[:, None], axis=-1), np.inf)
+    best = np.argmin(cost, axis=1)
+    chosen = cands[np.arange(m), best]
+    # no place serves both: between the two discs, each missed by the same share of reach
+    share = radius[:, 0] / np.maximum(radius[:, 0] + radius[:, 1], 1e-12)
+    between = centre[:, 0] + share[:, None] * axis
+    out = pose.copy()
+    out[:, [0, 2]] = np.where(np.isfinite(cost.min(axis=1))[:, None], chosen, between)
+    return out
+
+
 def _cap(pose: Array, ctx: StepContext, both: bool) -> Array:
     feet = (kp.LEFT, kp.RIGHT)
+    pose = keep_near(pose, ctx)
     if both:
         cap = pelvis_height_cap(pose, ctx, feet)
     else:
@@ -298,7 +350,8 @@ def pf1_shift_leg(pose: Array, ctx: StepContext, node: Node) -> Array:
         kp.FOOT_PITCH,
         np.where(down, ctx.free_pitch, _get(pose, ctx.free, kp.FOOT_PITCH)),
     )
-    return np.where(down[:, None], _land(out, ctx), out)
+    # in the air the foot reaches out no farther than the pelvis, sinking, can follow
+    return np.where(down[:, None], _land(out, ctx), _cap(out, ctx, both=True))
 
 
 def pf2_lift_leg(pose: Array, ctx: StepContext, node: Node) -> Array:
@@ -324,6 +377,9 @@ def pf3_lower_leg(pose: Array, ctx: StepContext, node: Node) -> Array:
 
 
 # -- hand posers -------------------------------------------------------------------------
+
+#: PH2 ``up``: how gradually the head's elevation comes to ``HANDS.push_top``, radians.
+PUSH_EASE = 0.25
 
 
 def ph1_aim(pose: Array, ctx: GestureContext, node: Node) -> Array:
@@ -355,7 +411,10 @@ def ph2_push(pose: Array, ctx: GestureContext, node: Node) -> Array:
     style = node.param("style", "up")
     out[:, kp.REACH] = lerp(HANDS.push_reach, ctx.e)
     if style == "up":
-        out[:, kp.ELEVATION] = pose[:, kp.ELEVATION] + lerp(HANDS.push_rise, ctx.e)
+        # the arms lift the head only as high as they reach: one push-up after another
+        # eases under the top rather than climbing on
+        rise = pose[:, kp.ELEVATION] + lerp(HANDS.push_rise, ctx.e)
+        out[:, kp.ELEVATION] = soft_upper(rise, HANDS.push_top, PUSH_EASE)
         out[:, kp.PITCH] = -0.5 * lerp(HANDS.push_rise, ctx.e)
     elif style == "bow":
         out[:, kp.ELEVATION] = lerp(HANDS.bow_drop, ctx.e)
