@@ -166,3 +166,36 @@ def test_distance_floor_keeps_every_point_out_of_the_nearest_reach() -> None:
     for s in (-1.0, 0.0, 1.0):
         far = offsets[~has] + s * u[~has, None, :]
         assert np.all(np.linalg.norm(far, axis=-1) >= nearest - 1e-9)
+
+
+def test_an_eased_end_turns_back_into_its_cone_gradually_and_unflagged() -> None:
+    """A foot asked to pitch past the ankle's range: eased, it stays within the cone (the
+    closer to it the more it was asked), moves little for a small change of the ask, and
+    is not flagged; not eased, it is clamped and flagged."""
+    m = 300
+    chain = _legs(m)
+    pitch = np.linspace(0.0, 2.5, m)  # past the ankle's 80 degrees from about 1.4 rad
+    eye = np.broadcast_to(np.eye(3), (m, 3, 3))
+    target = np.broadcast_to([0.0, -0.7, 0.1], (m, 3))
+    pole = np.broadcast_to([0.0, 0.0, 1.0], (m, 3))
+    args = (chain, np.zeros((m, 3)), eye, target, rot_x(pitch), pole)
+    eased = ik.solve(*args, soft=True, ease_end=np.ones(m, dtype=bool))
+    hard = ik.solve(*args, soft=True)
+
+    def angle_of(r: np.ndarray) -> np.ndarray:
+        out: np.ndarray = np.arccos(np.clip((np.trace(r, axis1=1, axis2=2) - 1) / 2, -1, 1))
+        return out
+
+    shin = eye @ eased.root_local @ eased.hinge_rot
+    asked = angle_of(np.swapaxes(shin, 1, 2) @ rot_x(pitch))
+    assert asked.max() > chain.end_max[0] + 0.5  # the ask goes well past the cone
+    angle = angle_of(eased.end_local)
+    assert np.all(angle <= chain.end_max + 1e-9)
+    assert not eased.clamped.any()
+    np.testing.assert_allclose(angle, soft_upper(asked, chain.end_max, ik.END_EASE), atol=1e-9)
+    hard_angle = angle_of(hard.end_local)
+    assert hard.clamped.any()
+    np.testing.assert_array_equal(hard.clamped, hard_angle >= chain.end_max - 1e-9)
+    # well inside the cone the eased and the clamped ends agree
+    inside = hard_angle < chain.end_max - ik.END_EASE
+    np.testing.assert_allclose(eased.end_local[inside], hard.end_local[inside], atol=1e-12)
