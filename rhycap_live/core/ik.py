@@ -154,6 +154,39 @@ def _limit_rotation(
     return np.where(change[:, None, None], capped, m), over
 
 
+def _angle(m: Array) -> Array:
+    """Rotation angles ``(M,)`` of rotations ``m (M, 3, 3)``, radians."""
+    trace = m[:, 0, 0] + m[:, 1, 1] + m[:, 2, 2]
+    out: Array = np.arccos(np.clip((trace - 1.0) * 0.5, -1.0, 1.0))
+    return out
+
+
+def _rolled(asked: Array, axis: Array, max_angle: Array) -> Array:
+    """End rotations ``asked (M, 3, 3)`` turned about ``axis (M, 3)`` (their own frame's;
+    zero rows are left) towards the turn that makes their angle least: not at all up to
+    ``2 END_EASE`` inside the cone ``max_angle (M,)``, fully from ``END_EASE`` inside it,
+    with a smooth step between. ``trace(A R(a, phi))`` is ``a.A.a + C cos phi + S sin phi``
+    (Rodrigues), least turned at ``phi = atan2(S, C)``."""
+    a = axis
+    aa = np.einsum("ni,nij,nj->n", a, asked, a)
+    c = asked[:, 0, 0] + asked[:, 1, 1] + asked[:, 2, 2] - aa
+    # trace(A [a]x) for the cross-product matrix [a]x
+    s = (
+        a[:, 0] * (asked[:, 1, 2] - asked[:, 2, 1])
+        + a[:, 1] * (asked[:, 2, 0] - asked[:, 0, 2])
+        + a[:, 2] * (asked[:, 0, 1] - asked[:, 1, 0])
+    )
+    best = np.arctan2(s, c)
+    u = np.clip((_angle(asked) - (max_angle - 2.0 * END_EASE)) / END_EASE, 0.0, 1.0)
+    share = u * u * (3.0 - 2.0 * u)
+    has = norm(a) > 0.0
+    if not np.any(has & (share > 0.0)):
+        return asked
+    turn = axis_angle(normalize(np.where(has[:, None], a, [[1.0, 0.0, 0.0]])), share * best)
+    out: Array = np.where((has & (share > 0.0))[:, None, None], asked @ turn, asked)
+    return out
+
+
 def solve(
     chain: LimbChain,
     root: Array,
@@ -164,6 +197,7 @@ def solve(
     swivel: Array | float = 0.0,
     soft: bool = False,
     ease_end: NDArray[np.bool_] | None = None,
+    end_roll: Array | None = None,
 ) -> IKSolution:
     """Solve ``M`` limbs at once.
 
@@ -182,6 +216,9 @@ def solve(
         ease_end: ``(M,)`` limbs whose end orientation is a wish rather than a constraint
             (a foot's pitch and turn-out): eased into the end joint's cone, turned back
             about its own axis over the last ``END_EASE`` radians, and not flagged.
+        end_roll: ``(M, 3)`` an axis of the target's own frame about which the end may turn
+            (a hand round the bar it grips; zero: none): as the end nears its cone it turns
+            about it, gradually, to where its joint turns least (:func:`_rolled`).
     """
     lo, hi = chain.reach
     d = target - root
@@ -222,6 +259,8 @@ def solve(
     end = mid + b[:, None] * lower_dir
 
     asked = np.swapaxes(lower_rot, 1, 2) @ target_rot
+    if end_roll is not None:
+        asked = _rolled(asked, end_roll, chain.end_max)
     end_local, over = _limit_rotation(asked, chain.end_max, ease_end)
     return IKSolution(
         root_local=np.swapaxes(parent_rot, 1, 2) @ upper_rot,

@@ -264,6 +264,15 @@ class PoseSolver:
             got = self._some[key] = self._all.take(rows)
         return got
 
+    @staticmethod
+    def _roll(carriers: NDArray[np.bool_]) -> Array:
+        """``(4 M, 3)`` the axis each limb's end may turn about: a carrier's hands round the
+        bars of the lion head's handles (their grip's x axis, along the head's); none
+        elsewhere (zeros)."""
+        roll = np.zeros((len(carriers), 4, 3))
+        roll[carriers, :2, 0] = 1.0
+        return roll.reshape(-1, 3)
+
     def _kept_height(self, lower: Array, pelvis_rot: Array) -> Array:
         """The pelvis heights ``(M,)`` of key poses ``lower (M, LOWER)`` (pelvis rotations
         ``(M, 3, 3)``), sunk where a foot would be out of reach: eased under the highest
@@ -404,6 +413,7 @@ class PoseSolver:
             poles.reshape(-1, 3),
             soft=True,
             ease_end=np.tile(_FEET, n),
+            end_roll=self._roll(c.carriers),
         )
         local = np.empty((n, len(off), 3, 3))
         local[:, INDEX["pelvis"]] = pelvis_rot

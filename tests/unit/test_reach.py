@@ -17,7 +17,7 @@ from rhycap_live.core.reach import (
     soft_lower,
     soft_upper,
 )
-from rhycap_live.core.rotations import rot_x
+from rhycap_live.core.rotations import axis_angle, rot_x
 
 finite = st.floats(-10.0, 10.0, allow_nan=False)
 widths = st.floats(0.001, 1.0)
@@ -199,3 +199,29 @@ def test_an_eased_end_turns_back_into_its_cone_gradually_and_unflagged() -> None
     # well inside the cone the eased and the clamped ends agree
     inside = hard_angle < chain.end_max - ik.END_EASE
     np.testing.assert_allclose(eased.end_local[inside], hard.end_local[inside], atol=1e-12)
+
+
+def test_a_hand_turns_round_its_bar_only_near_its_wrist_range() -> None:
+    """``ik._rolled``: an end far inside its cone is left as it is; one near or past it
+    turns about the bar to the least joint angle (a brute-force search agrees), never more
+    turned than it was asked."""
+    rng = np.random.default_rng(11)
+    m = 2000
+    axis = rng.normal(size=(m, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    asked = axis_angle(axis, rng.uniform(0.0, np.pi, m))
+    bar = rng.normal(size=(m, 3))
+    bar /= np.linalg.norm(bar, axis=1, keepdims=True)
+    before = ik._angle(asked)
+    cone = np.full(m, np.radians(95.0))
+    out = ik._rolled(asked, bar, cone)
+    after = ik._angle(out)
+    assert np.all(after <= before + 1e-12)
+    far_inside = before <= cone - 2.0 * ik.END_EASE
+    np.testing.assert_array_equal(out[far_inside], asked[far_inside])
+    near = before >= cone - ik.END_EASE
+    phis = np.linspace(-np.pi, np.pi, 1441)
+    least = np.min([ik._angle(asked @ axis_angle(bar, np.full(m, p))) for p in phis], axis=0)
+    # (the grid is 0.25 degrees apart; near a half turn arccos magnifies its error)
+    np.testing.assert_allclose(after[near], least[near], atol=5e-3)
+    np.testing.assert_array_equal(ik._rolled(asked, np.zeros((m, 3)), cone), asked)

@@ -8,18 +8,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rhycap_live.app import RunOptions, replay
 from rhycap_live.cli import _report
-from rhycap_live.core.commands import PlaySettings, play_commands, play_seconds
+from rhycap_live.core.accent import JAW
+from rhycap_live.core.commands import AccentCommand, PlaySettings, play_commands, play_seconds
 from rhycap_live.core.director import Director, LionStart
-from rhycap_live.core.events import MidiEvent
-from rhycap_live.formats.mapping import default_mapping
-from rhycap_live.formats.play import load_play
-from rhycap_live.formats.smf import Recording
+from rhycap_live.formats.play import load_play, parse_play
+from rhycap_live.run.loop import RunSummary
 
 PLAY_FILES = sorted((Path(__file__).resolve().parents[2] / "plays").glob("*.toml"))
 LEVELS = (0.0, 0.5, 1.0)
 FPS = 30
+PUSH_AND_SHAKE = "2198 - - - - - - - 4198 - - - - - - -"
 
 
 def test_no_bundled_play_clamps_a_limb_at_any_exaggeration_or_timing() -> None:
@@ -49,19 +48,29 @@ def test_no_bundled_play_clamps_a_limb_at_any_exaggeration_or_timing() -> None:
 def test_a_drummer_who_really_asks_too_much_still_gets_the_note(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
-    """A roll of full-force rim shots (push up, at full exaggeration and full accent), 40
-    a second for 4 s: the head dancer's wrists are asked past their range, the run counts
-    the frames and the command line prints its note."""
-    rate, seconds = 40, 4.0
-    events = []
-    for i in range(int(rate * seconds)):
-        t = i / rate
-        events.append(MidiEvent(t, "roll", "note_on", 10, 40, 127))
-        events.append(MidiEvent(t + 0.5 / rate, "roll", "note_off", 10, 40, 0))
-    roll = Recording(tuple(events), ((0.0, 120.0),), seconds, "roll.mid")
-    summary = replay(roll, default_mapping(), RunOptions(settings=PlaySettings(accent=1.0)))
+    """A full push-up and a full shake, two beats each, under a flood of full-size snare
+    accents, 50 a second (each pushes the lion head out 4 cm; eight stack at once): the
+    head is pushed past the reach of the head dancer's arms. The run counts those frames
+    (every frame at 60 fps) and the command line prints its note."""
+    play = parse_play(f'tempo = 120\n[action]\ngesture = "{PUSH_AND_SHAKE}"\n', "push.toml")
+    director = Director([LionStart(0.0, 0.0)])
+    director.schedule(play_commands(play, 0.0, [0], PlaySettings(ex=1.0)))
+    director.schedule([AccentCommand(0.02 * i, 0, JAW, 1.0, 0.25) for i in range(200)])
+    summary = RunSummary()
+    for k in range(int(4.5 * 60)):
+        summary.add(director.advance(k / 60), ())
     assert summary.clamped_frames > 0
     _report(summary)
-    assert f"note: {summary.clamped_frames} frames had a limb target out of reach" in (
-        capsys.readouterr().out
-    )
+    out = capsys.readouterr().out
+    assert f"note: {summary.clamped_frames} frames had a limb target out of reach" in out
+
+
+def test_the_same_push_up_under_a_drummers_accents_is_within_reach() -> None:
+    """The same gestures under full-size snare accents on every sixteenth (8 a second) ask
+    nothing the arms cannot do."""
+    play = parse_play(f'tempo = 120\n[action]\ngesture = "{PUSH_AND_SHAKE}"\n', "push.toml")
+    director = Director([LionStart(0.0, 0.0)])
+    director.schedule(play_commands(play, 0.0, [0], PlaySettings(ex=1.0)))
+    director.schedule([AccentCommand(0.125 * i, 0, JAW, 1.0, 0.25) for i in range(32)])
+    for k in range(int(4.5 * 60)):
+        assert not director.advance(k / 60).poses.clamped.any()
