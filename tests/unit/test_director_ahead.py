@@ -5,6 +5,7 @@ the director start it again at its time."""
 
 from __future__ import annotations
 
+import time as real_time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -168,10 +169,25 @@ def test_the_loop_works_ahead_on_the_wall_clock_and_the_trace_bytes_stay(
         assert (summary.worker_poses > 0) == (clock is not None), summary.worker_poses
         return path.read_bytes()
 
-    time = ManualTime()
+    time = StartingTime()
     plain = trace("file", None, None)
     assert trace("ahead", None, 2) == plain
     assert trace("wall", WallClock(time, time.sleep), None) == plain
+
+
+class StartingTime(ManualTime):
+    """Manual time whose first ``real_s`` seconds also pass on the real clock: the pose
+    process (a real one, at idle priority) gets the time it takes to start even on a loaded
+    machine, where a run of manual time alone can end before it has answered once."""
+
+    def __init__(self, real_s: float = 3.0) -> None:
+        super().__init__()
+        self.until = self.now + real_s
+
+    def sleep(self, seconds: float) -> None:
+        if self.now < self.until:
+            real_time.sleep(max(seconds, 1e-4))
+        super().sleep(seconds)
 
 
 class Service:
