@@ -7,6 +7,7 @@ with status 2; they never show a traceback.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import faulthandler
 import importlib
 import math
@@ -793,8 +794,10 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    # a crash inside a C library (RtMidi, JACK, OpenGL) says where it was, on stderr
-    faulthandler.enable()
+    # a crash inside a C library (RtMidi, JACK, OpenGL) says where it was, on stderr (when
+    # stderr is a file: not under a test's captured stream)
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        faulthandler.enable()
     parser = build_parser()
     words = list(sys.argv[1:] if argv is None else argv)
     if words[:1] == ["bench"] and not {"-h", "--help"} & set(words[1:2]):
