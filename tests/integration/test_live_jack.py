@@ -45,6 +45,12 @@ def test_hits_arrive_with_their_timing(jack: dict[str, str], midi_api: str, tmp_
     trace = tmp_path / "live.jsonl"
     show = start_show(jack, "rhy-kit-a", trace, "--seconds", "6", api=midi_api)
     out = open_sender("rhy-kit-a", midi_api)
+    # the show says its port's state at its first frame: from then on it polls on time (a
+    # run's first message is stamped on the poll, and a show still starting polls late)
+    assert show.stderr is not None
+    first = show.stderr.readline()
+    assert "port rhy-kit-a: connected" in first, first
+    time.sleep(0.3)
     sent = []
     for k in range(8):
         out.send_message([0x99, 36 if k % 2 == 0 else 38, 100])
@@ -53,14 +59,13 @@ def test_hits_arrive_with_their_timing(jack: dict[str, str], midi_api: str, tmp_
     out.close_port()
     _, stderr = show.communicate(timeout=60)
     assert show.returncode == 0, stderr
-    assert "port rhy-kit-a: connected" in stderr
     hits = [line for line in lines(trace) if line["type"] == "hit"]
     assert [h["note"] for h in hits] == [36, 38] * 4
     assert [h["command"] for h in hits] == ["step", "gesture 1"] * 4
     gaps = [b["t"] - a["t"] for a, b in itertools.pairwise(hits)]
     sent_gaps = [b - a for a, b in itertools.pairwise(sent)]
-    for got, want in zip(gaps, sent_gaps, strict=True):
-        assert got == pytest.approx(want, abs=0.01)  # stamped on arrival, not per frame
+    for k, (got, want) in enumerate(zip(gaps, sent_gaps, strict=True)):
+        assert got == pytest.approx(want, abs=0.01), (k, gaps, sent_gaps)  # on arrival
     actions = [line for line in lines(trace) if line["type"] == "action"]
     assert actions and all(a["source"] == "midi" for a in actions)
 
