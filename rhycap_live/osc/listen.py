@@ -145,7 +145,7 @@ class OscIn:
     def status(self) -> OscStatus:
         """``listening``, with how many bad messages came and the last one's reason (taken
         in at most every ``SHOW_BAD_EVERY_S``)."""
-        t = time.monotonic()
+        t = self.now()
         if self.bad != self._shown_bad and (
             self._shown_bad == 0 or t - self._shown_at >= SHOW_BAD_EVERY_S
         ):
