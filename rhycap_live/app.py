@@ -98,7 +98,8 @@ def build_director(stage: Stage | None) -> Director:
     if stage is None:
         return Director(default_starts(1))
     body = adult()
-    navigator = Navigator(Planner(stage, body.radius), [s.goal for s in stage.lions], body.radius)
+    planner = Planner(stage, body.clearance, narrow=body.radius, edge=body.radius)
+    navigator = Navigator(planner, [s.goal for s in stage.lions], body.radius)
     starts = [LionStart(*s.start) for s in stage.lions]
     return Director(starts, body, navigator=navigator, finales=[s.finale for s in stage.lions])
 
@@ -204,7 +205,8 @@ def assemble(
         path = options.trace
         header = {**header, "tail_distance": director.tail_distance}
         if stage is not None:
-            header["stage"] = trace.stage_header(stage, director.body.radius)
+            body = director.body
+            header["stage"] = trace.stage_header(stage, body.radius, body.clearance)
         made.append(lambda: TraceSink(path, options.fps, director, header, source.trace_lines))
     made += export_sinks(options.exports, director, options.fps, summary.glb, summary.bvh)
     if options.osc_out:

@@ -526,8 +526,15 @@ class CountingPlanner:
         self.failed += out.path is None
         return out
 
+    @property
+    def radius(self) -> float:
+        return self.inner.radius
+
     def free(self, points: Array) -> BoolArray:
         return self.inner.free(points)
+
+    def pull_in(self, pelvis: Array, start: Array, end: Array) -> Array:
+        return self.inner.pull_in(pelvis, start, end)
 
     def prefetch(self, goal: tuple[float, float]) -> bool:
         t0 = time.perf_counter()

@@ -87,6 +87,10 @@ class Body:
         ball_max: ``(J,)`` largest rotation angle a ball joint may take from rest, radians
             (0 where the joint is the root or a hinge).
         radius: radius of the circle that encloses the dancer on the floor, metres.
+        clearance: the free room a dancer of a lion keeps round his pelvis on a stage,
+            metres: his circle, the costume's skirt that hangs out past it at the height of
+            the props, and what the stance's sway still moves the pelvis (the planner grows
+            obstacles by it; see ``core.sway``).
     """
 
     offsets: NDArray[np.float64]
@@ -99,6 +103,7 @@ class Body:
     hinge_max: float
     ball_max: NDArray[np.float64]
     radius: float
+    clearance: float
 
     def segment(self, joint: int) -> float:
         """Length in metres of the bone from ``joint``'s parent to ``joint``."""
@@ -151,4 +156,5 @@ def adult(height: float = 1.75) -> Body:
         hinge_max=150.0 * deg,
         ball_max=_frozen([b * deg for b in ball]),
         radius=0.45 * s,
+        clearance=0.75 * s,
     )

@@ -718,6 +718,8 @@ class Director:
         ctx = join_contexts(head_ctx, tail_ctx)
         start = np.concatenate([head_pose, tail_pose])
         keys = yield from _poser_keys(STANCE_POSERS, start, ctx, path)
+        if nav is not None:
+            keys = nav.keep_sway_clear(keys, start[:, [0, 2]], ctx.pelvis_target)
         both = np.concatenate([e, e])
         records = self._set_keys(self._lower, rows, keys, t, cmds + cmds, path, "stance", both)
         yield

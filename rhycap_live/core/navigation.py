@@ -49,6 +49,8 @@ class PlanService(Protocol):
 class PlannerLike(Protocol):
     """What the navigator needs of a planner (``core.planner.Planner``)."""
 
+    @property
+    def radius(self) -> float: ...
     def plan(
         self,
         start: tuple[float, float],
@@ -56,6 +58,7 @@ class PlannerLike(Protocol):
         extra: Sequence[tuple[float, float, float]] = (),
     ) -> PlanLike: ...
     def free(self, points: Array) -> NDArray[np.bool_]: ...
+    def pull_in(self, pelvis: Array, start: Array, end: Array) -> Array: ...
     def prefetch(self, goal: tuple[float, float]) -> bool: ...
     def potential(self, goal: tuple[float, float], points: Array) -> Array: ...
 
@@ -440,6 +443,9 @@ class Navigator:
         out (the step check keeps them apart)."""
         head = places[2 * lion]
         goal = self.routes[lion].goal
+        # the planner grows each disc by its own radius: together they keep the two radii
+        # between dancers that the step check keeps
+        disc = max(2.0 * self.radius - self.planner.radius, 0.0)
         out = []
         for row in range(places.shape[0]):
             if row // 2 == lion:
@@ -452,7 +458,7 @@ class Navigator:
             # a lion standing on the goal will move on: plan to it anyway
             on_goal = goal is not None and np.hypot(x - goal[0], z - goal[1]) <= 2.0 * self.radius
             if not (touching or on_goal):
-                out.append((x, z, self.radius))
+                out.append((x, z, disc))
         return out
 
     @staticmethod
@@ -599,6 +605,20 @@ class Navigator:
     def fits(self, points: Array) -> NDArray[np.bool_]:
         """``(M,)``: a dancer fits on the stage at each of ``points (M, 2)`` (one check)."""
         return self.planner.free(points)
+
+    def keep_sway_clear(self, keys: Array, start: Array, end: Array) -> Array:
+        """Stance key poses ``keys (M, K + 1, LOWER)`` (the first: where each dancer is)
+        of steps whose pelvises go from ``start`` to ``end (M, 2)``, with every later key's
+        pelvis drawn in towards the step's line where its sway would come nearer an obstacle
+        than the planner's radius (``core.sway``); the feet are left as they are."""
+        xz = [0, 2]  # the pelvis's (x, z) columns of a lower-body key
+        pelvis = keys[:, 1:, xz]
+        kept = self.planner.pull_in(pelvis, start, end)
+        if kept is pelvis:
+            return keys
+        out = keys.copy()
+        out[:, 1:, xz] = kept
+        return out
 
     def clear_of_lions(
         self,

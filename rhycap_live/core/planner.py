@@ -54,6 +54,7 @@ from typing import Any, Final, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import sway
 from .stage import Box, Circle, Polygon, Stage, obstacle_distance
 
 Array = NDArray[np.float64]
@@ -272,6 +273,8 @@ class Planner:
         radius: float,
         smoothing: Literal["greedy", "halving"] = "halving",
         cache_bytes: int = FIELD_CACHE_BYTES,
+        narrow: float | None = None,
+        edge: float | None = None,
     ) -> None:
         if not (math.isfinite(radius) and radius >= 0.0):
             raise ValueError(f"radius must be a finite non-negative number, not {radius!r}")
@@ -285,6 +288,13 @@ class Planner:
             raise ValueError(f"smoothing must be 'greedy' or 'halving', not {smoothing!r}")
         self.stage = stage
         self.radius = float(radius)
+        self.edge = self.radius if edge is None else min(float(edge), self.radius)
+        """How far the dancer's centre keeps from the stage edge (at most ``radius``, which
+        it keeps from every obstacle), metres."""
+        self.narrow = None if narrow is None or not narrow < radius else float(narrow)
+        """A smaller radius (one dancer's own circle) that tells a gap the lion cannot
+        fit through from a goal walled off: see :meth:`plan`."""
+        self._narrower: Planner | None = None
         self.smoothing = smoothing
         self.cell = cell
         self.origin = (xmin, zmin)
@@ -386,7 +396,8 @@ class Planner:
         xs, zs = self._xs, self._zs
         edge_x = np.minimum(xs - xmin, xmax - xs)
         edge_z = np.minimum(zs - zmin, zmax - zs)
-        blocked: BoolArray = np.minimum(edge_z[:, None], edge_x[None, :]) < m
+        near_edge = m - (self.radius - self.edge)
+        blocked: BoolArray = np.minimum(edge_z[:, None], edge_x[None, :]) < near_edge
         for obstacle in self.stage.obstacles:
             box = _bounding_box(obstacle)
             if box is None:
@@ -452,16 +463,31 @@ class Planner:
         self, points: ArrayLike, extra: Sequence[tuple[float, float, float]] = ()
     ) -> BoolArray:
         """``(M,)``: the dancer circle centred at each of ``points (M, 2)`` fits, i.e. the
-        exact clearance ``stage.clearance(points) >= radius`` (and, with ``extra`` discs
+        exact room ``room(points) >= radius`` (and, with ``extra`` discs
         ``(x, z, radius)``, keeps ``radius`` from each of them too)."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         out: BoolArray = self._clearance(pts, _discs(extra)) >= self.radius
         return out
 
+    def pull_in(self, pelvis: Array, start: Array, end: Array) -> Array:
+        """The key poses' pelvises ``pelvis (M, K, 2)`` of steps from ``start`` to
+        ``end (M, 2)`` with their sway drawn in where it would bring them nearer an
+        obstacle or the edge than ``radius`` (see ``core.sway.pull_in``)."""
+        return sway.pull_in(pelvis, start, end, self.room, self.radius)
+
+    def room(self, points: Array) -> Array:
+        """``(M,)`` the free room round ``points (M, 2)`` as this planner counts it: the
+        distance to the nearest obstacle, or to the stage edge plus ``radius - edge`` (the
+        dancer fits where it is at least ``radius``), metres."""
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        obstacles = obstacle_distance(self.stage.obstacles, pts)
+        out: Array = np.minimum(obstacles, self.stage.edge_distance(pts) + self.radius - self.edge)
+        return out
+
     def _clearance(self, pts: Array, discs: Array) -> Array:
         """Exact free room ``(M,)`` around ``pts (M, 2)``: stage clearance and distance to the
         ``discs (K, 3)``, metres."""
-        out: Array = self.stage.clearance(pts)
+        out: Array = self.room(pts)
         for x, z, r in discs:
             out = np.minimum(out, np.hypot(pts[:, 0] - x, pts[:, 1] - z) - r)
         return out
@@ -547,7 +573,9 @@ class Planner:
         else:
             nf = self._field.fill(goal_flat, stamped)
         if nf[start_cell] >= NF1_UNREACHED:
-            why = "no path: the goal is walled off from the start"
+            why = self._cannot_fit(start_t, goal_t, extra) or (
+                "no path: the goal is walled off from the start"
+            )
             if discs.shape[0]:
                 why += f" (with {discs.shape[0]} temporary obstacle(s))"
             return Plan(goal_t, None, why)
@@ -564,6 +592,30 @@ class Planner:
         x0, z0 = self.origin
         path = tuple((float(x0 + u * self.cell), float(z0 + v * self.cell)) for u, v in pts_uv)
         return Plan(goal_t, (start_t, *path[1:-1], goal_t), None)
+
+    def _cannot_fit(
+        self,
+        start: tuple[float, float],
+        goal: tuple[float, float],
+        extra: Sequence[tuple[float, float, float]],
+    ) -> str | None:
+        """Why there is no path when one for the ``narrow`` circle exists (the reason of a
+        lion that would have to squeeze through a gap), else None. The planner for the
+        narrow circle is built the first time it is asked."""
+        if self.narrow is None:
+            return None
+        if self._narrower is None:
+            narrow, edge = self.narrow, min(self.edge, self.narrow)
+            self._narrower = Planner(
+                self.stage, narrow, self.smoothing, self.cache_bytes, edge=edge
+            )
+        if self._narrower.plan(start, goal, extra).path is None:
+            return None
+        return (
+            f"no path: the lion cannot fit: every way to the goal passes a gap narrower than "
+            f"the {2.0 * self.radius:g} m the lion needs (a lone dancer, "
+            f"{2.0 * self.narrow:g} m, would squeeze through)"
+        )
 
     def _uv(self, pts: Array) -> Array:
         """Grid coordinates ``(M, 2)`` (columns, rows; cell ``(r, c)`` spans ``[c, c+1) x
@@ -620,14 +672,14 @@ class Planner:
         it), or None when the exact clearance there is at least ``radius``."""
         pts = point[None, :]
         if obstacle_distance(self.stage.obstacles, pts)[0] < self.radius:
-            return f"is inside an obstacle (grown by the dancer radius {self.radius:g} m)"
-        if self.stage.edge_distance(pts)[0] < self.radius:
-            return f"is closer to the stage edge than the dancer radius {self.radius:g} m"
+            return f"is inside an obstacle (grown by the planning radius {self.radius:g} m)"
+        if self.stage.edge_distance(pts)[0] < self.edge:
+            return f"is closer to the stage edge than the dancer radius {self.edge:g} m"
         for x, z, r in discs:
             if math.hypot(point[0] - x, point[1] - z) - r < self.radius:
                 return (
                     "is inside a temporary obstacle "
-                    f"(another lion, grown by the dancer radius {self.radius:g} m)"
+                    f"(another lion, grown by the planning radius {self.radius:g} m)"
                 )
         return None
 

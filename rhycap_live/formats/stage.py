@@ -49,7 +49,8 @@ MAX_ABS = 1e6  # the largest magnitude of any number (metres, degrees, beats)
 MIN_EDGE = 1e-6  # metres: a shorter polygon edge joins two points that coincide
 MIN_AREA = 1e-6  # square metres: a smaller polygon has no area
 MAX_POLYGON_POINTS = 1000
-DANCER_RADIUS = adult().radius  # the free room a dancer needs around his start, metres
+DANCER_RADIUS = adult().radius  # the room a dancer needs from the stage edge, metres
+LION_CLEARANCE = adult().clearance  # and from an obstacle (the costume), metres
 MIN_SIDE = 2 * DANCER_RADIUS  # the narrowest stage one dancer fits on, metres
 
 # Keys per table; those in ARRAYS are arrays of tables, shown as [[name]].
@@ -383,22 +384,23 @@ def _metres(value: float) -> str:
 def _check_start(
     stage: Stage, start: tuple[float, float], at: _Places, where: str, intro: str = ""
 ) -> None:
-    """The dancer at ``start`` must be on the stage with ``DANCER_RADIUS`` of free room."""
+    """The dancer at ``start`` must be on the stage, ``DANCER_RADIUS`` from its edge and
+    ``LION_CLEARANCE`` from every obstacle (the planner's room: ``core.planner``)."""
     point = np.array([start], dtype=np.float64)
     edge = float(stage.edge_distance(point)[0])
     if edge < 0.0:
         raise at.error(where, f"{intro}start is off the stage ({_extent(stage)})")
-    need = f"needs {DANCER_RADIUS:g} m of clearance"
-    if float(stage.clearance(point)[0]) >= DANCER_RADIUS:
-        return
     gaps = [float(o.distance(point)[0]) for o in stage.obstacles]
     nearest = int(np.argmin(gaps)) if gaps else -1
-    if gaps and gaps[nearest] < DANCER_RADIUS:
+    if gaps and gaps[nearest] < LION_CLEARANCE:
         gap, name = gaps[nearest], at.item("obstacle", nearest + 1)
         has = f"has {_metres(gap)} m to {name}" if gap >= 0.0 else f"the point is inside {name}"
+        need = f"needs {LION_CLEARANCE:g} m of clearance"
         raise at.error(where, f"{intro}start is inside an obstacle ({need}, {has})")
-    reason = f"{intro}start is too close to the stage edge ({need}, has {_metres(edge)} m)"
-    raise at.error(where, reason)
+    if edge < DANCER_RADIUS:
+        need = f"needs {DANCER_RADIUS:g} m of clearance"
+        reason = f"{intro}start is too close to the stage edge ({need}, has {_metres(edge)} m)"
+        raise at.error(where, reason)
 
 
 def _extent(stage: Stage) -> str:

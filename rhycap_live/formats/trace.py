@@ -129,14 +129,16 @@ def _obstacle(o: Obstacle) -> dict[str, Any]:
     return {"polygon": [list(p) for p in o.points]}
 
 
-def stage_header(stage: Stage, radius: float) -> dict[str, Any]:
-    """The header's ``stage`` object: bounds, cell, obstacles, dancer radius r and lions
-    (start ``[x, z, heading_deg]`` and goal)."""
+def stage_header(stage: Stage, radius: float, clearance: float) -> dict[str, Any]:
+    """The header's ``stage`` object: bounds, cell, obstacles, the dancer's radius r, the
+    clearance the planner keeps (``Body.clearance``) and lions (start
+    ``[x, z, heading_deg]`` and goal)."""
     return {
         "bounds": list(stage.bounds),
         "cell": stage.cell,
         "obstacles": [_obstacle(o) for o in stage.obstacles],
         "radius": radius,
+        "clearance": clearance,
         "lions": [
             {
                 "start": [s.start[0], s.start[1], round(math.degrees(s.start[2]), 6)],

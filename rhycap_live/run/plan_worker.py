@@ -25,8 +25,8 @@ from .worker_process import WorkerProcess, serve_main
 def _serve(conn: Connection) -> None:
     """The worker process: build the planner sent first and fill the fields of the goals
     sent with it, then plan each key received until ``None`` (or the pipe closes)."""
-    stage, radius, smoothing, cache_bytes, goals = conn.recv()
-    planner = Planner(stage, radius, smoothing, cache_bytes)
+    stage, radius, smoothing, cache_bytes, narrow, edge, goals = conn.recv()
+    planner = Planner(stage, radius, smoothing, cache_bytes, narrow, edge)
     for goal in goals:
         planner.prefetch(goal)
     conn.send(None)  # ready
@@ -54,7 +54,15 @@ class PlanWorker:
     def __init__(self, planner: Planner, goals: Sequence[tuple[float, float]] = ()) -> None:
         self._asked: set[PlanKey] = set()
         self.ready = False
-        setup = (planner.stage, planner.radius, planner.smoothing, planner.cache_bytes, list(goals))
+        setup = (
+            planner.stage,
+            planner.radius,
+            planner.smoothing,
+            planner.cache_bytes,
+            planner.narrow,
+            planner.edge,
+            list(goals),
+        )
         self._worker = WorkerProcess(__name__, setup)
         self._conn = self._worker.conn
         self.failed: str | None = None

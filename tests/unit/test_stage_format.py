@@ -482,14 +482,14 @@ def test_largest_grid_is_accepted() -> None:
 def test_start_inside_an_obstacle() -> None:
     err = stage_error(GOOD.replace("[0, -3, 90]", "[2, 2.1, 0]"))
     assert err.where == "[[lion]] 1.start"
-    assert "start is inside an obstacle (needs 0.45 m of clearance" in err.reason
+    assert "start is inside an obstacle (needs 0.75 m of clearance" in err.reason
     assert "[[obstacle]] 1" in err.reason
 
 
 def test_start_too_close_to_an_obstacle() -> None:
     err = stage_error(GOOD.replace("[0, -3, 90]", "[2, 1.38, 0]"))  # 0.12 m from the circle
     assert err.where == "[[lion]] 1.start"
-    assert "start is inside an obstacle (needs 0.45 m of clearance, has 0.12 m" in err.reason
+    assert "start is inside an obstacle (needs 0.75 m of clearance, has 0.12 m" in err.reason
 
 
 def test_start_too_close_to_the_edge() -> None:
@@ -658,3 +658,11 @@ def test_junk_tables_raise_only_stage_errors(table: dict[str, Any]) -> None:
 @given(st.integers(0, len(EXAMPLE) - 1), st.integers(0, 20), st.text(max_size=6))
 def test_edited_example_raises_only_stage_errors(at: int, cut: int, insert: str) -> None:
     _check(parse_stage, EXAMPLE[:at] + insert + EXAMPLE[at + cut :], SRC)
+
+
+def test_start_with_room_for_a_dancer_but_not_for_the_costume() -> None:
+    """0.6 m from an obstacle a dancer fits (0.45 m) but the costume's skirt would be in the
+    prop: the lion needs 0.75 m there (``Body.clearance``), and only 0.45 m from the edge."""
+    err = stage_error(GOOD.replace("[0, -3, 90]", "[2, 0.9, 0]"))  # 0.6 m from the circle
+    assert err.where == "[[lion]] 1.start"
+    assert "start is inside an obstacle (needs 0.75 m of clearance, has 0.60 m" in err.reason
