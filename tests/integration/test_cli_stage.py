@@ -57,6 +57,28 @@ def test_walled_off_goal_is_reported(tmp_path: Path) -> None:
     assert plan["path"] is None and "walled off" in plan["reason"]
 
 
+def test_a_gap_narrower_than_the_lion_is_reported(tmp_path: Path) -> None:
+    """A wall with a 1.2 m gap: a dancer (0.9 m) would squeeze through, the lion (1.5 m)
+    cannot. The plan line says why; the header gives the room the planner keeps."""
+    stage = tmp_path / "gap.toml"
+    stage.write_text(
+        "bounds = [-4.0, -5.0, 4.0, 5.0]\ncell = 0.05\n"
+        "[[obstacle]]\nbox = [-4.0, -0.3, -0.6, 0.3]\n"
+        "[[obstacle]]\nbox = [0.6, -0.3, 4.0, 0.3]\n"
+        "[[lion]]\nstart = [0.0, -3.5, 0.0]\ngoal = [0.0, 3.6]\n"
+    )
+    trace = tmp_path / "gap.jsonl"
+    result = run_cli("play", WALK, "--headless", "--stage", stage, "--trace", trace,
+                     "--seconds", "3")  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "planner: t=0.00s lion 0: no path: the lion cannot fit" in result.stdout
+    lines = read_lines(trace)
+    assert lines[0]["stage"]["clearance"] == pytest.approx(0.75)
+    plan = next(line for line in lines if line["type"] == "plan")
+    assert plan["path"] is None
+    assert "narrower than the 1.5 m the lion needs" in plan["reason"], plan["reason"]
+
+
 def test_goal_option_on_an_open_stage(tmp_path: Path) -> None:
     trace = tmp_path / "goal.jsonl"
     result = run_cli("play", WALK, "--headless", "--goal", "1.5,3", "--trace", trace)

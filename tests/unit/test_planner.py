@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from scipy.sparse.csgraph import shortest_path
 
 from rhycap_live.core.planner import NF1_UNREACHED, Plan, Planner
-from rhycap_live.core.stage import Box, Circle, Polygon, Stage
+from rhycap_live.core.stage import Box, Circle, Polygon, Stage, obstacle_distance
 
 U = NF1_UNREACHED
 SMOOTHINGS = ("greedy", "halving")
@@ -536,3 +536,37 @@ def test_potential_reads_the_goal_field_in_metres() -> None:
     assert np.isinf(value[2]) and np.isinf(value[3])  # in the wall, off the stage
     assert value[0] < value[1]  # the near door is nearer
     assert np.isinf(planner.potential((4.0, 3.0), points)).all()  # a goal in the wall
+
+
+def test_a_lion_that_cannot_fit_through_the_only_gap_is_told_so() -> None:
+    """A wall with a 1.2 m gap: the lion's 0.75 m room does not pass, one dancer's 0.45 m
+    does; the reason says which, and a wall with no gap still says it is walled off."""
+    gap = Stage(
+        (-4.0, -5.0, 4.0, 5.0), 0.05, (Box(-4.0, -0.3, -0.6, 0.3), Box(0.6, -0.3, 4.0, 0.3))
+    )
+    lion = Planner(gap, 0.75, narrow=0.45, edge=0.45)
+    plan = lion.plan((0.0, -3.0), (0.0, 3.0))
+    assert plan.path is None and plan.reason is not None
+    assert plan.reason.startswith("no path: the lion cannot fit")
+    assert "1.5 m the lion needs" in plan.reason and "0.9 m" in plan.reason
+    assert Planner(gap, 0.45).plan((0.0, -3.0), (0.0, 3.0)).path is not None
+    wall = Stage((-4.0, -5.0, 4.0, 5.0), 0.05, (Box(-4.0, -0.3, 4.0, 0.3),))
+    closed = Planner(wall, 0.75, narrow=0.45, edge=0.45).plan((0.0, -3.0), (0.0, 3.0))
+    assert closed.reason == "no path: the goal is walled off from the start"
+    # without a narrow circle to ask, it is walled off as far as the planner knows
+    assert Planner(gap, 0.75).plan((0.0, -3.0), (0.0, 3.0)).reason == closed.reason
+
+
+def test_the_edge_keeps_its_own_radius() -> None:
+    """Obstacles are grown by ``radius``, the stage edge by ``edge`` only: a lion may walk
+    0.5 m from the edge, not 0.5 m from a prop."""
+    stage = Stage((-3.0, -3.0, 3.0, 3.0), 0.05, (Circle(0.0, 0.0, 0.5),))
+    planner = Planner(stage, 0.75, edge=0.45)
+    assert planner.free(np.array([[2.5, 0.0], [-2.5, -2.5], [1.2, 0.0], [1.3, 0.0]])).tolist() == [
+        True, True, False, True,
+    ]  # fmt: skip
+    assert planner.room(np.array([[2.5, 0.0]]))[0] == pytest.approx(0.5 + 0.75 - 0.45)
+    plan = planner.plan((-2.5, -2.5), (2.5, 2.5))
+    assert plan.path is not None
+    assert min_clearance(stage, plan.path) >= 0.45 - 1e-9
+    assert obstacle_distance(stage.obstacles, sample_path(plan.path)).min() >= 0.75 - 1e-6
