@@ -48,13 +48,13 @@ LANDING_NODE = "touch"
 # ---------------------------------------------------------------- beat alignment
 
 
-def segment_speeds(times: Array, joints: Array) -> tuple[Array, Array]:
-    """The mean joint speed over each pair of consecutive frames, and when.
+def joint_velocities(times: Array, joints: Array) -> tuple[Array, Array]:
+    """Every joint's velocity over each pair of consecutive frames, and when.
 
-    ``times (F,)`` seconds, ``joints (F, D, J, 3)`` metres. Returns ``speeds (F - 1,)`` m/s,
-    the mean over all ``D`` dancers and ``J`` joints of ``|x[k + 1] - x[k]| / (t[k + 1] -
-    t[k])`` (forward differences: no smoothing), and ``midpoints (F - 1,)`` seconds, the time
-    each speed belongs to, ``(t[k] + t[k + 1]) / 2``.
+    ``times (F,)`` seconds, ``joints (F, D, J, 3)`` metres. Returns ``velocities (F - 1, D,
+    J, 3)`` m/s, ``(x[k + 1] - x[k]) / (t[k + 1] - t[k])`` (forward differences: no
+    smoothing), and ``midpoints (F - 1,)`` seconds, the time each belongs to, ``(t[k] +
+    t[k + 1]) / 2``.
     """
     t = np.asarray(times, dtype=np.float64)
     x = np.asarray(joints, dtype=np.float64)
@@ -63,9 +63,21 @@ def segment_speeds(times: Array, joints: Array) -> tuple[Array, Array]:
     dt = np.diff(t)
     if np.any(dt <= 0.0):
         raise ValueError("frame times must increase")
-    step = np.linalg.norm(np.diff(x, axis=0), axis=-1)  # (F - 1, D, J)
-    speeds: Array = step.reshape(step.shape[0], -1).mean(axis=1) / dt
-    return speeds, 0.5 * (t[1:] + t[:-1])
+    velocities: Array = np.diff(x, axis=0) / dt[:, None, None, None]
+    return velocities, 0.5 * (t[1:] + t[:-1])
+
+
+def segment_speeds(times: Array, joints: Array) -> tuple[Array, Array]:
+    """The mean joint speed over each pair of consecutive frames, and when.
+
+    ``times (F,)`` seconds, ``joints (F, D, J, 3)`` metres. Returns ``speeds (F - 1,)`` m/s,
+    the mean over all ``D`` dancers and ``J`` joints of ``|x[k + 1] - x[k]| / (t[k + 1] -
+    t[k])`` (:func:`joint_velocities`), and ``midpoints (F - 1,)`` seconds.
+    """
+    velocities, at = joint_velocities(times, joints)
+    step = np.linalg.norm(velocities, axis=-1)  # (F - 1, D, J)
+    speeds: Array = step.reshape(step.shape[0], -1).mean(axis=1)
+    return speeds, at
 
 
 def motion_beats(speeds: Array, at: Array) -> Array:

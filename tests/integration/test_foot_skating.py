@@ -23,28 +23,25 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from play_runs import FPS, PLAYS, play_run
 
-from rhycap_live.app import RunOptions, load_plays, replay, run_plays
-from rhycap_live.bench.engine import plays_dir
+from rhycap_live.app import RunOptions, replay
 from rhycap_live.bench.score import TARGET_SKATE_MPS
 from rhycap_live.formats.mapping import default_mapping
 from rhycap_live.formats.smf import load_midi
-from rhycap_live.scoring import score_trace
+from rhycap_live.scoring import score_run, score_trace
 
 pytestmark = pytest.mark.integration
 
-PLAYS = sorted(p.stem for p in plays_dir().glob("*.toml"))
 WORST_SKATE_MPS = 0.05
 GROOVE = Path(__file__).resolve().parents[3] / "shared" / "data" / "groove"
 FUNK = GROOVE / "drummer7" / "session3" / "91_neworleans-funk_93_beat_4-4.mid"
 
 
-@pytest.mark.parametrize("fps", [30.0, 60.0, 120.0])
+@pytest.mark.parametrize("fps", FPS)
 @pytest.mark.parametrize("name", PLAYS)
-def test_a_planted_foot_does_not_slide(name: str, fps: float, tmp_path: Path) -> None:
-    trace = tmp_path / f"{name}.jsonl"
-    run_plays(load_plays([plays_dir() / f"{name}.toml"]), RunOptions(fps=fps, trace=trace))
-    score = score_trace(trace)
+def test_a_planted_foot_does_not_slide(name: str, fps: float) -> None:
+    score = score_run(play_run(name, fps))
     assert score.planted_share > 0.5  # the feet are on the floor most of the time
     assert score.foot_skate_mean_mps < TARGET_SKATE_MPS, score.lines()
     assert score.foot_skate_max_mps < WORST_SKATE_MPS, score.lines()
