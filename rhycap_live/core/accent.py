@@ -16,9 +16,11 @@ bone's length. The result stays inside :data:`UPPER_LIMITS` (a pose already beyo
 is never pulled further) and the tail's chest inside ``TAIL_BEND_MAX``.
 
 Face channels ``(L, FACE)``: ``jaw`` (added to how open the mouth is, 0..1), ``flash``
-(how far the eyelids snap shut, 0..1), ``ears`` (how far the ears flick, 0..1; for the
-face's own dynamics to draw). Pure and deterministic: the state is a fixed-size array per
-lion (:data:`MAX_ACTIVE` accents; a new one takes the slot of the oldest).
+(how far the eyelids snap shut, 0..1), ``ears`` (how far the ears flick, 0..1); they rise
+over a frame or two (:data:`FACE_RISE_OMEGA`) rather than in one step, then decay with the
+rest of the accent (``core.face`` has the face's own dynamics). Pure and deterministic: the
+state is a fixed-size array per lion (:data:`MAX_ACTIVE` accents; a new one takes the slot
+of the oldest).
 
 Shapes: ``L`` lions, ``K = MAX_ACTIVE`` slots; times in seconds, angles in radians.
 """
@@ -49,6 +51,14 @@ DECAY_SIXTEENTHS = 1.0
 DECAY_BOUNDS = (0.1, 0.25)
 #: The default accent level (``--accent``).
 DEFAULT_LEVEL = 0.6
+#: The face channels of an accent rise as a critically damped system's step response at
+#: this natural frequency, rad/s (``1 - (1 + w tau) exp(-w tau)``, tau since the hit): 44%
+#: of the way one 30 fps frame after the hit, 80% two frames after. Quick enough to be
+#: seen, never a one-frame step; a function of the time since the hit, so the same at
+#: every frame rate. Their decay starts FACE_RISE_S later than the pose's (when the rise
+#: is 59% of the way), so that the face still opens most of the way.
+FACE_RISE_OMEGA = 50.0
+FACE_RISE_S = 2.0 / FACE_RISE_OMEGA
 #: Size of an accent at velocity 0 and 127 (a soft hit still leaves a mark).
 VELOCITY_GAIN = (0.6, 1.0)
 #: Swings of a shake over its decay: it starts at full swing (visible at once) and swings
@@ -183,18 +193,19 @@ class AccentState:
         self.add(cmd.lion, cmd.t, cmd.kind, cmd.amplitude, cmd.decay, cmd.sign)
 
     def running(self, t: float) -> bool:
-        """Whether any accent adds something at ``t`` seconds."""
+        """Whether any accent adds something at ``t`` seconds (to the pose or the face)."""
         tau = t - self.start
-        return bool(np.any((tau >= 0.0) & (tau < self.decay)))
+        return bool(np.any((tau >= 0.0) & (tau < self.decay + FACE_RISE_S)))
 
     def evaluate(self, t: float) -> AccentPose:
         """The accents' sum at ``t`` seconds (zero for a lion with none running)."""
         tau = t - self.start  # (L, K)
-        live = (tau >= 0.0) & (tau < self.decay)
-        if not live.any():  # the common case between hits: nothing to add
+        on_face = (tau >= 0.0) & (tau < self.decay + FACE_RISE_S)
+        if not on_face.any():  # the common case between hits: nothing to add
             lions = self.lions
             face = np.zeros((lions, len(FACE)))
             return AccentPose(np.zeros((lions, kp.UPPER)), np.zeros(lions), face)
+        live = (tau >= 0.0) & (tau < self.decay)
         u = np.where(live, tau / self.decay, 1.0)
         # full at once, held a moment, then easing out to rest
         env = np.where(live, self.amplitude * (1.0 - u * u) ** 2, 0.0)
@@ -202,7 +213,13 @@ class AccentState:
         upper = env[..., None] * _UPPER[self.kind]  # (L, K, UPPER)
         upper[..., _SWAY_COLUMNS] *= (swing * self.sign)[..., None]
         tail = np.sum(env * _TAIL[self.kind], axis=1)
-        face = np.clip(np.sum(env[..., None] * _FACE[self.kind], axis=1), 0.0, 1.0)
+        # the face: a quick rise, then the same easing out, FACE_RISE_S later
+        since = np.where(on_face, tau, 0.0)
+        w = FACE_RISE_OMEGA * since
+        rise = 1.0 - (1.0 + w) * np.exp(-w)
+        u_face = np.clip((since - FACE_RISE_S) / self.decay, 0.0, 1.0)
+        face_env = np.where(on_face, self.amplitude * rise * (1.0 - u_face**2) ** 2, 0.0)
+        face = np.clip(np.sum(face_env[..., None] * _FACE[self.kind], axis=1), 0.0, 1.0)
         return AccentPose(np.sum(upper, axis=1), tail, face)
 
 

@@ -22,6 +22,7 @@ accent (``core.accent``) is layered on the pose from the hit's own time, not qua
 from __future__ import annotations
 
 import copy
+import dataclasses
 import heapq
 import math
 from collections import defaultdict, deque
@@ -38,6 +39,7 @@ from .accent import AccentState, accented_upper
 from .action_graph import GESTURE_GRAPH, STANCE_GRAPH, Node
 from .body import Body, adult
 from .commands import AccentCommand, ActionCommand, Command, GoalCommand
+from .face import MOUTH, FaceState, mouth_target
 from .navigation import DEFAULT_FINALE, Navigator, PlanKey, PlanRecord, PlanService
 from .pose_solver import (
     HEAD_POSTURE,
@@ -315,6 +317,8 @@ class Director:
         self._busy: dict[tuple[int, str], float] = {}
         #: The hits' accents running on each lion (layered on the pose in ``advance``).
         self.accents = AccentState(self.lions)
+        #: Each lion's followed mouth (``core.face``), stepped once a frame in ``advance``.
+        self.face = FaceState(self.lions)
         self._heads = 2 * np.arange(self.lions)  # the head dancers' rows
         #: The latest commands that came while their dancer was busy with an action of their
         #: kind (the newest ``SKIPPED_KEPT``; ``skipped_count`` counts them all).
@@ -388,7 +392,8 @@ class Director:
 
     def advance(self, t: float) -> Frame:
         """The troupe's frame at ``t`` seconds: ``prepare(t)`` (unless done), then the
-        accents due by ``t`` layered on."""
+        accents due by ``t`` layered on, then the face's mouth stepped to ``t``
+        (``core.face``: frames must come in time order)."""
         self.prepare(t)
         ready = self._prepared
         assert ready is not None
@@ -408,9 +413,18 @@ class Director:
             for cmd in due:
                 self.accents.add_command(cmd)
             poses = self._reaccented(t, ready, self.accents, {c.lion for c in due})
+        poses = self._with_mouth(t, poses)
         self.t = t
         plans, self._plans = tuple(self._plans), []
         return Frame(t, poses, facing_of(ready.lower[:, kp.FACING]), ready.actions, plans)
+
+    def _with_mouth(self, t: float, poses: PoseBatch) -> PoseBatch:
+        """``poses`` with the head dancers' mouths (``PoseBatch.face``'s ``mouth``) followed
+        to ``t`` from the targets their poses set."""
+        heads = self._heads
+        face = poses.face_of(np.arange(len(self.dancers))).copy()
+        face[heads, MOUTH] = self.face.step(t, mouth_target(poses, heads))
+        return dataclasses.replace(poses, face=face)
 
     def await_poses(self, wait: float) -> None:
         """Take the prepared frame's poses from the pose service if its answer comes within

@@ -22,8 +22,9 @@ from numpy.typing import NDArray
 
 from . import fk, ik
 from . import keypose as kp
-from .accent import FACE, TAIL_BEND_MAX, accented_bend
+from .accent import TAIL_BEND_MAX, accented_bend
 from .body import INDEX, LIMBS, Body
+from .face import CHANNELS
 from .posers import MIN_PELVIS
 from .reach import REACH, distance_floor, pelvis_ceiling, pitch_to_reach, soft_lower, soft_upper
 from .rotations import norm, rot_x, rot_y, rot_z
@@ -90,8 +91,10 @@ class PoseBatch:
         held_at: ``(N, 3)`` the centre of what the dancer's hands hold: the lion head for a
             carrier, the leader's pelvis (belt) for a follower, metres.
         held_rot: ``(N, 3, 3)`` its orientation (columns: its x left, y up, z forward).
-        face: ``(N, FACE)`` what the hits' accents add to the lion's face (``core.accent``:
-            jaw, flash, ears, 0..1) on a carrier's row; zero elsewhere and without accents.
+        face: ``(N, CHANNELS)`` the lion's face on a carrier's row (``core.face``: what the
+            hits' accents add, jaw, flash, ears, then the followed mouth, each 0..1; the
+            solver gives the accents' and a zero mouth, ``Director.advance`` the mouth);
+            zero elsewhere.
     """
 
     root: Array
@@ -101,7 +104,7 @@ class PoseBatch:
     clamped: NDArray[np.bool_]
     held_at: Array
     held_rot: Array
-    face: Array = field(default_factory=lambda: np.zeros((0, len(FACE))))
+    face: Array = field(default_factory=lambda: np.zeros((0, len(CHANNELS))))
 
     def with_rows(self, rows: NDArray[np.int_], part: PoseBatch) -> PoseBatch:
         """These poses with the dancers ``rows (R,)`` replaced by ``part`` (a batch of
@@ -117,9 +120,10 @@ class PoseBatch:
         return PoseBatch(*out)
 
     def face_of(self, rows: NDArray[np.int_]) -> Array:
-        """``(R, FACE)`` the face channels of dancers ``rows`` (zeros when none were set)."""
+        """``(R, CHANNELS)`` the face channels of dancers ``rows`` (zeros when none were
+        set)."""
         if self.face.shape[0] != self.root.shape[0]:
-            return np.zeros((len(rows), len(FACE)))
+            return np.zeros((len(rows), len(CHANNELS)))
         out: Array = self.face[rows]
         return out
 
@@ -308,8 +312,9 @@ class PoseSolver:
     ) -> PoseBatch:
         """Poses of all dancers from their key-pose vectors; ``bend (N,)`` (radians) bends a
         follower's chest further forward (a hit's accent echoing in the tail dancer's back),
-        kept within his chest's range; ``face (N, FACE)`` is carried to the batch (zeros
-        when None). ``rows (R,)``: solve only those dancers (a batch of ``R``, row for row
+        kept within his chest's range; ``face (N, FACE)`` (the accents', ``core.accent``)
+        is carried to the batch's first channels (zeros when None; the mouth is the
+        director's). ``rows (R,)``: solve only those dancers (a batch of ``R``, row for row
         what the whole batch gives them; a follower reads his leader's row of ``lower``)."""
         c = self._rows(rows)
         body, n = self.body, len(c.carriers)
@@ -428,6 +433,7 @@ class PoseSolver:
             local[:, limb.end] = end_local[:, k]
         positions, world = fk.forward(body, root, local)
         clamped = sol.clamped.reshape(n, 4)
-        if face is None:
-            face = np.zeros((n, len(FACE)))
-        return PoseBatch(root, local, positions, world, clamped, hold_centre, hold_rot, face)
+        channels = np.zeros((n, len(CHANNELS)))
+        if face is not None:
+            channels[:, : face.shape[1]] = face
+        return PoseBatch(root, local, positions, world, clamped, hold_centre, hold_rot, channels)

@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.accent import FACE_EARS, FACE_FLASH, FACE_JAW
-from ..core.body import INDEX
+from ..core.face import MOUTH, smoothstep
 from ..core.pose_solver import PoseBatch
 from ..core.rotations import axis_angle
 from .mesh import (
@@ -84,18 +84,6 @@ TEETH: RGB = (0.95, 0.95, 0.90)
 #: Blinks: mean seconds between two, how long one lasts (seconds).
 BLINK_EVERY = 3.6
 BLINK_SECONDS = 0.15
-#: Mouth driver, in the head dancer's chest frame, metres: the lion head's height above his
-#: chest at which the mouth starts to open and is wide open (about 0.4 at rest), and its
-#: reach forward at which a thrust starts to open it and opens it by THRUST_OPEN.
-MOUTH_RISE = (0.42, 0.60)
-MOUTH_THRUST = (0.335, 0.42)
-THRUST_OPEN = 0.6
-#: ... and the lion head's pitch above the chest's forward (about 0.35 rad at rest) and its
-#: roll (radians) at which looking up or a shake of the head open the mouth, and how far a
-#: shake opens it.
-MOUTH_LOOK_UP = (0.45, 0.75)
-MOUTH_SHAKE = (0.25, 0.8)
-SHAKE_OPEN = 0.5
 #: The mouth works a little all the time, at CHEW_HZ: an open mouth varies by the fraction
 #: CHEW, and a shut one breathes, ajar by up to BREATH.
 CHEW = 0.15
@@ -142,11 +130,6 @@ class LionHeadModel:
 # -- the shell surface ------------------------------------------------------------------
 
 
-def _smoothstep(x: Array, lo: float, hi: float) -> Array:
-    t = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
-    return t * t * (3.0 - 2.0 * t)
-
-
 def _opening_axes() -> tuple[Array, Array, Array]:
     """``(a, e1, e2)`` right-handed: the cap axis and two directions across it."""
     a = np.array([0.0, np.sin(OPENING_TILT), np.cos(OPENING_TILT)])
@@ -156,9 +139,9 @@ def _opening_axes() -> tuple[Array, Array, Array]:
 
 def _mouth_weight(d: Array) -> Array:
     """``(...)`` 0..1: how much unit shell direction ``d (..., 3)`` lies behind the jaw."""
-    front = _smoothstep(d[..., 2], 0.0, 0.4)
-    below = _smoothstep(-d[..., 1], 0.10, 0.32)
-    narrow = _smoothstep(0.78 - np.abs(d[..., 0]), 0.0, 0.25)
+    front = smoothstep(d[..., 2], 0.0, 0.4)
+    below = smoothstep(-d[..., 1], 0.10, 0.32)
+    narrow = smoothstep(0.78 - np.abs(d[..., 0]), 0.0, 0.25)
     return front * below * narrow
 
 
@@ -643,30 +626,6 @@ def blink_amount(t: float, lions: NDArray[np.int_]) -> Array:
     return np.where(inside, np.sin(np.pi * np.clip(x, 0.0, 1.0)) ** 2, 0.0)
 
 
-def mouth_driver(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
-    """``(L,)`` 0..1 how wide the head dancers' pose opens the mouth: the lion head raised
-    above his chest, thrust forward, tipped up or shaken (he works the jaw with his hands as
-    he lifts, thrusts and shakes the head; lowered or at rest, the mouth is shut).
-    Continuous in the pose."""
-    h = np.asarray(heads, dtype=np.int_)
-    chest_rot = poses.world[h, INDEX["chest"]]
-    chest = poses.positions[h, INDEX["chest"]]
-    rel = np.einsum("lji,lj->li", chest_rot, poses.held_at[h] - chest)
-    # the head's axes in the chest frame
-    axes = np.einsum("lji,ljk->lik", chest_rot, poses.held_rot[h])
-    pitch = np.arctan2(axes[:, 1, 2], np.hypot(axes[:, 0, 2], axes[:, 2, 2]))
-    roll = np.arctan2(axes[:, 0, 1], axes[:, 1, 1])
-    opened = np.stack(
-        [
-            _smoothstep(rel[:, 1], *MOUTH_RISE),
-            THRUST_OPEN * _smoothstep(rel[:, 2], *MOUTH_THRUST),
-            _smoothstep(pitch, *MOUTH_LOOK_UP),
-            SHAKE_OPEN * _smoothstep(np.abs(roll), *MOUTH_SHAKE),
-        ]
-    )
-    return np.asarray(np.clip(opened.max(axis=0), 0.0, 1.0), np.float64)
-
-
 def ear_amount(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     """``(L,)`` how far back the ears of the lions carried by ``heads (L,)`` are flicked,
     0..1: a drum hit's accent (``PoseBatch.face``), else 0."""
@@ -678,13 +637,14 @@ def expression(t: float, poses: PoseBatch, heads: NDArray[np.int_]) -> tuple[Arr
     """``(blink (L,), mouth (L,))`` of the lions carried by ``heads (L,)`` at ``t`` seconds,
     both 0..1 (1 = eyes shut, mouth wide open). Pure: the same time and poses give the same
     answer. Lion ``k`` is the one whose head dancer is row ``heads[k]`` (lion ``heads // 2``
-    blinks on its own schedule). The mouth follows :func:`mouth_driver` (as smooth as the
-    dance) and always works a little, so that it is never frozen. A drum hit's accent
-    (``PoseBatch.face``, ``core.accent``) snaps the jaw open on top of that and flashes the
-    eyelids shut for a moment."""
+    blinks on its own schedule). The mouth is the director's followed mouth
+    (``PoseBatch.face``, ``core.face``: it follows the pose with its own smooth dynamics)
+    and always works a little, so that it is never frozen. A drum hit's accent
+    (``core.accent``) snaps the jaw open on top of that and flashes the eyelids shut for a
+    moment, each rising over a frame or two."""
     h = np.asarray(heads, dtype=np.int_)
     face = poses.face_of(h)
     blink = np.maximum(blink_amount(t, h // 2), face[:, FACE_FLASH])
     chew = 0.5 - 0.5 * np.cos(2 * np.pi * (CHEW_HZ * t + _hash01(h // 2, 3.0)))
-    mouth = np.maximum(mouth_driver(poses, h) * (1.0 - CHEW * chew), BREATH * chew)
+    mouth = np.maximum(face[:, MOUTH] * (1.0 - CHEW * chew), BREATH * chew)
     return np.clip(blink, 0.0, 1.0), np.clip(mouth + face[:, FACE_JAW], 0.0, 1.0)

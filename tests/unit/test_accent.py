@@ -111,7 +111,9 @@ def test_a_shake_swings_both_ways_and_mirrors_with_its_sign() -> None:
     rolls = np.array([state.evaluate(t).upper[:, kp.ROLL] for t in np.linspace(0, 0.199, 60)])
     assert rolls[:, 0].max() > 0 > rolls[:, 0].min()
     np.testing.assert_allclose(rolls[:, 1], -rolls[:, 0])
-    assert state.evaluate(0.0).face[0, ac.FACE_FLASH] == pytest.approx(0.8)
+    flash = np.array([state.evaluate(t).face[0, ac.FACE_FLASH] for t in np.linspace(0, 0.3, 61)])
+    assert flash[0] == 0.0 and 0.5 < flash.max() <= 0.8  # it rises quickly, then eases out
+    assert state.evaluate(0.2 + ac.FACE_RISE_S).face[0, ac.FACE_FLASH] == 0.0
 
 
 def test_the_upper_body_stays_inside_its_limits_and_is_never_pushed_further_out() -> None:
@@ -241,12 +243,17 @@ def test_the_face_snaps_the_jaw_and_flashes_the_eyes_and_gltf_carries_it() -> No
     snare, snare_frames = run_with(38)
     crash, _ = run_with(49)
     heads = np.array([0])
-    assert snare_frames[6].poses.face[0, ac.FACE_JAW] > 0.5
-    mouth = expression(snare_frames[6].t, snare_frames[6].poses, heads)[1][0]
-    assert mouth > expression(snare_frames[5].t, snare_frames[5].poses, heads)[1][0] + 0.3
+    # the jaw starts at once (the first frame after the hit) and snaps open within a few
+    # frames (50 ms), not in one step (``core.accent.FACE_RISE_OMEGA``)
+    jaw = np.array([f.poses.face[0, ac.FACE_JAW] for f in snare_frames])
+    assert np.all(jaw[:6] == 0.0) and 0.0 < jaw[6] < 0.25 * jaw.max() and jaw[6:10].max() > 0.4
+    assert np.all(np.diff(jaw[6:9]) > 0.0)
+    mouth = [expression(f.t, f.poses, heads)[1][0] for f in snare_frames]
+    assert max(mouth[6:10]) > mouth[5] + 0.3
     a, b, c = plain.animation(), snare.animation(), crash.animation()
-    assert b.mouth[6, 0] > a.mouth[6, 0] + 0.3 and np.array_equal(b.mouth[:6], a.mouth[:6])
-    assert c.blink[6, 0] > a.blink[6, 0] + 0.3
+    assert np.all(b.mouth[6:10, 0] > a.mouth[6:10, 0]) and np.array_equal(b.mouth[:6], a.mouth[:6])
+    assert (b.mouth[6:10, 0] - a.mouth[6:10, 0]).max() > 0.3
+    assert (c.blink[6:10, 0] - a.blink[6:10, 0]).max() > 0.25
 
 
 def test_accented_runs_are_deterministic() -> None:
@@ -326,15 +333,17 @@ def test_a_tom_flicks_both_ears_back_in_the_window_and_in_the_gltf() -> None:
     run = wired()
     recorder = GltfRecorder(run.director.dancers)
     tom = []
-    for k in range(10):
+    for k in range(14):
         frame = run.step(k / FPS, [note(5.5 / FPS, 43, 127)] if k == 6 else [])
         recorder.add(frame.t, frame.poses)
         tom.append(frame)
     heads = np.array([0])
     amounts = np.array([ear_amount(f.poses, heads)[0] for f in tom])
-    assert np.all(amounts[:6] == 0.0) and amounts[6] > 0.5 and amounts[9] < amounts[6]
+    peak = int(np.argmax(amounts))  # the flick rises over a few frames, then eases back
+    assert np.all(amounts[:6] == 0.0) and amounts[6] > 0.0 and 7 <= peak <= 10
+    assert amounts[peak] > 0.4 and amounts[13] < amounts[peak]
     model = lion_head_model(PALETTES[0])
-    bones = lion_bones(tom[6].poses, tom[6].t)[0]
+    bones = lion_bones(tom[peak].poses, tom[peak].t)[0]
     head_inv = np.linalg.inv(bones[LION_HEAD])
     for ear, bone in zip(model.ears, (L_EAR, R_EAR), strict=True):
         pos = ear.mesh.positions.astype(np.float64)

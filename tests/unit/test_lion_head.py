@@ -369,8 +369,8 @@ def test_expression_from_a_real_dance() -> None:
     b, m = np.array(blinks), np.array(mouths)
     assert b.min() >= 0 and b.max() <= 1 and m.min() >= 0 and m.max() <= 1
     # the same dance for both lions: the same mouth (up to its chew), their own blinks
-    assert m.max() > 0.6
+    assert m.max() > 0.4  # (the followed mouth, ``core.face``, opens less than the pose asks)
     assert np.corrcoef(m[:, 0], m[:, 1])[0, 1] > 0.9
     assert not np.array_equal(b[:, 0] > 0.5, b[:, 1] > 0.5)
-    # continuous: no jump between two frames bigger than a quick snap
-    assert np.abs(np.diff(m, axis=0)).max() < 0.4
+    # smooth: the mouth follows the pose with its own dynamics (0.28 a frame before it had)
+    assert np.abs(np.diff(m, axis=0)).max() < 0.1
