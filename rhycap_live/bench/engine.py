@@ -501,6 +501,11 @@ def run(argv: Sequence[str] | None = None) -> int:
         out["score"] = score_bench.bench_score(args.quick)
         print()
         print("\n".join(score_bench.report_lines(out["score"])))
+        from . import smoothness as smooth_bench  # runs the plays: not at the top
+
+        out["smoothness"] = smooth_bench.bench_smoothness(args.quick)
+        print()
+        print("\n".join(smooth_bench.report_lines(out["smoothness"])))
     if args.what in ("all", "ik"):
         res = bench_ik(repeats=10, peer_targets=3) if args.quick else bench_ik()
         out["ik"] = res

@@ -68,6 +68,13 @@ def test_run_writes_json_and_rejects_bad_arguments(
     data = json.loads(out.read_text(encoding="utf-8"))
     assert [row["lions"] for row in data["engine"]] == [1, 10, 100]
     assert "ik" not in data
+    smooth = data["smoothness"]  # the limbs' peak acceleration and jerk per action kind
+    assert [rate["fps"] for rate in smooth["rates"]] == [30.0, 60.0]
+    for rate in smooth["rates"]:
+        stance = rate["kinds"]["stance"]
+        assert stance["actions"] > 0 and 0.0 < stance["accel_median"] <= stance["accel_max"]
+        assert rate["worst"]["jerk"] == max(k["jerk_max"] for k in rate["kinds"].values())
+    assert "smoothness:" in report and "worst at 30 fps:" in report
     assert run(["--no-such-option"]) == 2
 
 
