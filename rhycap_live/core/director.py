@@ -422,7 +422,7 @@ class Director:
         """``poses`` with the head dancers' mouths (``PoseBatch.face``'s ``mouth``) followed
         to ``t`` from the targets their poses set."""
         heads = self._heads
-        face = poses.face_of(np.arange(len(self.dancers))).copy()
+        face = poses.face_of(np.arange(len(self.dancers)))  # a copy
         face[heads, MOUTH] = self.face.step(t, mouth_target(poses, heads))
         return dataclasses.replace(poses, face=face)
 

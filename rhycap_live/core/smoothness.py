@@ -171,9 +171,9 @@ def frame_jumps(
     one); with none (the dancer between actions, holding still) by ``floor``. Anything
     beyond is a jump: the pose came apart from the motion its actions describe."""
     t = np.asarray(times, dtype=np.float64)
-    x = np.asarray(joints, dtype=np.float64)
     dt = np.diff(t)
-    step = np.linalg.norm(np.diff(x, axis=0), axis=-1)  # (F - 1, D, J) metres
+    velocities, _ = joint_velocities(t, joints)
+    step = np.linalg.norm(velocities, axis=-1) * dt[:, None, None]  # (F - 1, D, J) metres
     allowed = np.zeros(step.shape)  # m/s
     who = np.asarray(dancers, dtype=np.int_)
     t0 = np.asarray(t_start, dtype=np.float64)
