@@ -52,8 +52,8 @@ DECAY_BOUNDS = (0.1, 0.25)
 #: The default accent level (``--accent``).
 DEFAULT_LEVEL = 0.6
 #: The face channels of an accent rise as a critically damped system's step response at
-#: this natural frequency, rad/s (``1 - (1 + w tau) exp(-w tau)``, tau since the hit): 44%
-#: of the way one 30 fps frame after the hit, 80% two frames after. Quick enough to be
+#: this natural frequency, rad/s (``1 - (1 + w tau) exp(-w tau)``, tau since the hit): 50%
+#: of the way one 30 fps frame after the hit, 85% two frames after. Quick enough to be
 #: seen, never a one-frame step; a function of the time since the hit, so the same at
 #: every frame rate. Their decay starts FACE_RISE_S later than the pose's (when the rise
 #: is 59% of the way), so that the face still opens most of the way.
