@@ -10,13 +10,13 @@ action switch both actions count; between actions the dancer holds still and onl
 Why the speed is measured on the 120 fps run: the engine's pose at ``t`` is a function of
 ``t`` alone (commands start at their own times, not at frames), so the actions are the same
 at every frame rate, and 120 fps samples their speed finely. At 30 fps the action phase of a
-quick step lasts two frames, which see only the edge of its speed peak: against the 30 fps run's own
-interior the worst step is 3.3 times the speed's (the tail dancer of ``lion_awakes`` steps
-0.19 m in 40 ms), a sampling effect, not a jump; against the 120 fps speeds no step of
-any run exceeds 1.0 times (plus the floor). A jump in position
-stays as large at every frame rate while the steps of the motion shrink with ``dt``, so the
-120 fps check is the sharpest; the margin 1.5 leaves room for 120 fps to miss a peak by a
-little and for the pairs at an action's ends.
+quick step lasts two frames, which see only the edge of its speed peak: against the 30 fps
+run's own interior the worst step is 3.3 times the speed's (the tail dancer of
+``lion_awakes`` steps 0.19 m in 40 ms), a sampling effect, not a jump; against the 120 fps
+speeds no step of any run exceeds 1.0 times (plus the floor). A jump in position stays as
+large at every frame rate while the steps of the motion shrink with ``dt``, so the 120 fps
+check is the sharpest; the margin 1.5 leaves room for 120 fps to miss a peak by a little
+and for the pairs at an action's ends.
 
 A pair that straddles an action's end is never part of its interior: a jump at a hand-over
 (an interrupted action, a stance change, a replan, a pelvis correction) counts against the
