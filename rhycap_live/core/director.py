@@ -517,7 +517,7 @@ class Director:
         """A copy of the director whose starting of an instant leaves this one as it was:
         its own copy of everything a start changes (timelines, forms, places, busy ends,
         finales, the navigator's routes), an empty queue and plan list to collect what the
-        instant schedules and plans; the rest (body, solver, accents, caches) shared."""
+        instant schedules and plans; the rest (body, solver, accents, face, caches) shared."""
         fork = copy.copy(self)
         fork._lower, fork._upper = self._lower.copy(), self._upper.copy()
         fork.stance_form, fork.gesture_form = list(self.stance_form), list(self.gesture_form)
