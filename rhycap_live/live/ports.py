@@ -9,7 +9,8 @@ python-rtmidi calls a callback from JACK's realtime thread, which would have to 
 for the GIL (``bench live``'s receivers table measures it), while RtMidi's queue is filled
 there without it. RtMidi stamps each message with its delta to the one before; a drain
 stamps its newest message at the drain and spaces the others by their deltas, so messages
-that came together in a burst keep their spacing.
+that came together in a burst keep their spacing. The thread asks for the lowest realtime
+priority (``_prefer_realtime``), so that a loaded machine wakes it on time.
 
 A port that disappears (a pulled cable: RtMidi does not report an unplug on ALSA) is noticed
 by the thread watching the port list; the input then says ``disconnected`` and reopens by
@@ -48,8 +49,8 @@ QUEUE_LIMIT = 16384
 #: How often the port list is checked for a pulled or returned cable, seconds.
 WATCH_PERIOD = 0.5
 #: How often the reading thread drains RtMidi's queue when it found it empty, seconds: a
-#: message is stamped at most about this much after it came (more when the frame loop
-#: holds the GIL, up to the interpreter's switch interval, 5 ms).
+#: message is stamped about this much after it came at most (more on a loaded machine, or
+#: while the frame loop holds the GIL: up to the interpreter's switch interval, 5 ms).
 READ_PERIOD_S = 0.001
 #: How long ``close`` waits for the reading thread to close the port, seconds.
 CLOSE_WAIT_S = 2.0
@@ -252,6 +253,7 @@ class PortInput:
     # -- the reading thread ---------------------------------------------------------------
 
     def _read(self) -> None:
+        _prefer_realtime()
         try:
             while not self._stop.is_set():
                 try:
@@ -333,6 +335,16 @@ class PortInput:
             with contextlib.suppress(SystemError, RuntimeError, rtmidi.RtMidiError):
                 midi.close_port()
             midi.delete()
+
+
+def _prefer_realtime() -> None:
+    """Run the calling thread on the lowest realtime priority where the system allows it
+    (Linux: root, or an ``rtprio`` limit as audio users have; JACK's own threads run
+    higher): woken from its sleep at once on a loaded machine, the reading thread stamps
+    a message within about 2 ms of its arrival rather than up to 10 ms. Elsewhere it runs
+    as it is."""
+    with contextlib.suppress(OSError, AttributeError):  # no permission; not Linux
+        os.sched_setscheduler(0, os.SCHED_RR, os.sched_param(1))
 
 
 def _event(data: list[int], t: float, port: str) -> MidiEvent | None:
