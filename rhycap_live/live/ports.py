@@ -219,6 +219,8 @@ class PortInput:
         self._midi: rtmidi.MidiIn | None = None
         self._stamps = ArrivalStamps()
         self._watched = -1e9
+        # the state shown has been polled past (a change waits WATCH_PERIOD after that)
+        self._acked = True
         self._lock = threading.Lock()
         self._came: list[tuple[list[int], float]] = []  # stamped, not polled yet
         self.port_name = name
@@ -233,7 +235,13 @@ class PortInput:
         self._thread.start()
 
     def poll(self) -> list[MidiEvent]:
-        """Every message that came since the last poll, stamped with its arrival time."""
+        """Every message that came since the last poll, stamped with its arrival time.
+
+        The thread changes ``status`` (a pulled cable, a returned one) no sooner than
+        ``WATCH_PERIOD`` after the first poll that followed the last change: a frame loop
+        stalled through a short pull still shows the pull, as when it watched itself."""
+        if not self._acked:
+            self._watched, self._acked = self.now(), True
         with self._lock:
             came, self._came = self._came, []
         out: list[MidiEvent] = []
@@ -261,7 +269,7 @@ class PortInput:
                     took = self._drain()
                 except (SystemError, RuntimeError, rtmidi.RtMidiError):
                     self._shut()  # the port went from under us: the watch reopens it
-                    self.status = PortStatus(self.name, "disconnected")
+                    self._show(PortStatus(self.name, "disconnected"))
                     took = False
                 if not took:
                     time.sleep(READ_PERIOD_S)
@@ -296,7 +304,7 @@ class PortInput:
         midi = self._new()
         midi.open_virtual_port(self.name)
         self._midi = midi
-        self.status = PortStatus(self.name, "connected")
+        self._show(PortStatus(self.name, "connected"))
 
     def _reconnect(self) -> None:
         midi = self._new()
@@ -304,18 +312,18 @@ class PortInput:
         if index is None:
             midi.delete()
             if self.status.state == "connected":
-                self.status = PortStatus(self.name, "disconnected")
+                self._show(PortStatus(self.name, "disconnected"))
             return
         self.port_name = midi.get_ports()[index]
         midi.open_port(index, "rhycap-live in")
         self._midi = midi
         self._stamps.restart()
-        self.status = PortStatus(self.port_name, "connected")
+        self._show(PortStatus(self.port_name, "connected"))
 
     def _watch(self, t: float) -> None:
         """Every ``WATCH_PERIOD``: notice a vanished port, reopen a returned one (or a virtual
         one RtMidi failed on)."""
-        if t - self._watched < WATCH_PERIOD:
+        if not self._acked or t - self._watched < WATCH_PERIOD:
             return
         self._watched = t
         if self._midi is None:
@@ -326,7 +334,12 @@ class PortInput:
             return
         if not self.virtual and find_port(self._midi.get_ports(), self.port_name) is None:
             self._shut()
-            self.status = PortStatus(self.name, "disconnected")
+            self._show(PortStatus(self.name, "disconnected"))
+
+    def _show(self, status: PortStatus) -> None:
+        """Change the state shown (held until a poll has followed it, see ``poll``)."""
+        if status != self.status:
+            self.status, self._acked = status, False
 
     def _shut(self) -> None:
         """Close the RtMidi input, if open (the reading thread only)."""

@@ -134,7 +134,7 @@ def test_closing_stops_the_thread_and_it_closes_the_port(fake_rtmidi: list[FakeM
     port.close()  # twice does no harm
 
 
-def test_a_port_failing_under_the_thread_is_reported_and_reopened(
+def test_a_port_failing_under_the_thread_is_shown_then_reopened(
     fake_rtmidi: list[FakeMidiIn],
 ) -> None:
     now = [0.0]
@@ -145,7 +145,11 @@ def test_a_port_failing_under_the_thread_is_reported_and_reopened(
         first.fail = True
         until(lambda: port.status.state == "disconnected")
         assert first.deleted
-        now[0] = 1.0  # the next watch finds the port listed again
+        now[0] = 1.0  # the port is listed again, but no poll has followed the pull yet:
+        time.sleep(0.05)  # the state waits for the frame loop to show it
+        assert port.status.state == "disconnected" and len(fake_rtmidi) == 1
+        port.poll()  # the loop shows it; WATCH_PERIOD later the watch reopens the port
+        now[0] = 1.0 + ports.WATCH_PERIOD
         until(lambda: port.status.state == "connected")
         again = fake_rtmidi[-1]
         again.queued = [kick(7, 0.0)]
