@@ -49,15 +49,23 @@ class PoseWorker:
             machine: the worker runs only on a CPU the show leaves idle).
         ready: it has built its solver (asked before, it would keep a frame waiting while
             it starts: the loop gives it the director once it is ready).
+        skipped: asks not sent because it had ``MAX_PENDING`` unanswered already (a machine
+            that never leaves it a CPU: the asks would fill the pipe, and the show would
+            block sending the next).
     """
+
+    #: The most asks it may have unanswered; beyond, the frames solve their own poses.
+    MAX_PENDING = 4
 
     def __init__(self, solver: PoseSolver) -> None:
         setup = (solver.body, solver.postures, solver.leaders.tolist(), solver.hold_distance)
         self._worker = WorkerProcess(__name__, setup)
         self._conn = self._worker.conn
         self._seq = 0
+        self._pending = 0  # asks sent that it has not answered yet
         self.answered = 0
         self.late = 0
+        self.skipped = 0
         self.ready = False
         self.failed: str | None = None
         if self._worker.failed is not None:
@@ -78,12 +86,28 @@ class PoseWorker:
         failed: the director solves them itself, and the answer is dropped when it comes)."""
         self._seq += 1
         seq = self._seq
+        if self.failed is None and self._pending >= self.MAX_PENDING:
+            self._drain()
+        if self.failed is None and self._pending >= self.MAX_PENDING:
+            self.skipped += 1
+            return lambda wait: None
         if self.failed is None:
             try:
                 self._conn.send((seq, inputs))
+                self._pending += 1
             except (OSError, ValueError) as err:
                 self._fail(f"stopped ({type(err).__name__})")
         return lambda wait: self._answer(seq, wait)
+
+    def _drain(self) -> None:
+        """Take the answers that have come (never waits): old asks' that no frame took."""
+        try:
+            while self.failed is None and self._conn.poll():
+                self._conn.recv()
+                self._pending -= 1
+                self.late += 1
+        except (EOFError, OSError) as err:
+            self._fail(f"stopped ({type(err).__name__})")
 
     def _answer(self, seq: int, wait: float) -> PoseBatch | None:
         """The poses of ask number ``seq``, if they come within ``wait`` seconds (older
@@ -91,6 +115,7 @@ class PoseWorker:
         try:
             while self.failed is None and self._conn.poll(wait):
                 got, poses = self._conn.recv()
+                self._pending -= 1
                 if got == seq:
                     self.answered += 1
                     return poses  # type: ignore[no-any-return]
