@@ -26,7 +26,7 @@ moderate pose (e = 0) and an extreme one (e = 1) using the ranges in ``core.form
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
 
@@ -379,6 +379,25 @@ def pf3_lower_leg(pose: Array, ctx: StepContext, node: Node) -> Array:
     _set(out, ctx.free, kp.FOOT_Y, ctx.free_target[:, 1] + hover + heel_lift)
     _set(out, ctx.free, kp.FOOT_PITCH, ctx.free_pitch - stamp)
     return _land(out, ctx)
+
+
+def landing_index(path: Sequence[Node]) -> int:
+    """Index in ``path`` (a stance action's nodes, as ``STANCE_GRAPH.compose`` gives them)
+    of the key pose at which the free foot comes down on its place: the first PF3 after the
+    PF1 that takes the foot to its target (``swing touch``). Where that PF1 comes after the
+    PF3 (the triangle step's ``clear touch sweep``), the PF3 is away from the place and only
+    skims (:func:`pf3_lower_leg`); the foot is set down by the key pose after the PF1 (the
+    settle, :func:`pt1_shift_between`)."""
+    to_target = [i for i, n in enumerate(path) if n.poser == "PF1" and n.param("to") != "clear"]
+    if not to_target:
+        raise ValueError(f"a stance path without a PF1 to the target: {[n.id for n in path]}")
+    last = to_target[-1]
+    after = [i for i, n in enumerate(path) if i > last and n.poser == "PF3"]
+    if after:
+        return after[0]
+    if last + 1 >= len(path):
+        raise ValueError(f"a stance path ending on its PF1: {[n.id for n in path]}")
+    return last + 1
 
 
 # -- hand posers -------------------------------------------------------------------------

@@ -14,8 +14,9 @@ The measures:
 - **beat alignment** (Bailando's BAS): for each music beat the distance ``d`` to the nearest
   motion beat, scored ``mean(exp(-d^2 / (2 sigma^2)))`` with ``sigma = 50 ms``. Motion beats
   are the local minima of the mean joint speed (:func:`motion_beats`).
-- **accents on the grid**: the share of actions whose key accent (a stance's landing, a
-  gesture's apex: :func:`accent_times`) lies within 10 ms of a sixteenth line.
+- **accents on the grid**: the share of actions whose key accent (a stance's landing, where
+  ``core.posers.landing_index`` says the foot comes down on its place; a gesture's apex:
+  :func:`accent_times`) lies within 10 ms of a sixteenth line.
 - **foot skating** (as EDGE measures it): the horizontal speed of an ankle while it is
   planted (within ``PLANT_TOLERANCE_M`` of its lowest height, on both frames of a pair).
 """
@@ -31,6 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .action_graph import GESTURE_GRAPH, STANCE_GRAPH, ActionGraph
+from .posers import landing_index
 from .rhythm import key_times
 
 Array = NDArray[np.float64]
@@ -41,8 +43,6 @@ BEAT_SIGMA_S = 0.05
 GRID_TOLERANCE_S = 0.010
 #: An ankle is planted while it is at most this far above its lowest height, metres.
 PLANT_TOLERANCE_M = 0.01
-#: The node of the stance graph whose key pose is a step's landing (PF3, the free foot down).
-LANDING_NODE = "touch"
 
 
 # ---------------------------------------------------------------- beat alignment
@@ -148,7 +148,7 @@ def _shapes(graph: ActionGraph) -> dict[tuple[str, ...], ActionShape]:
             path = graph.compose(a, b)
             phases = tuple(n.phase for n in path)
             if graph is STANCE_GRAPH:
-                accent = 1 + next(i for i, n in enumerate(path) if n.id == LANDING_NODE)
+                accent = 1 + landing_index(path)  # where the poser sets the free foot down
             else:  # a gesture's apex: the first key pose of its action phase
                 accent = 1 + phases.index("action")
             shape = ActionShape(phases, accent)

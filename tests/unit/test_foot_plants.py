@@ -17,7 +17,7 @@ from rhycap_live.core import keypose as kp
 from rhycap_live.core.action_graph import STANCE_GRAPH
 from rhycap_live.core.body import adult
 from rhycap_live.core.forms import STANCES, STEP
-from rhycap_live.core.posers import STANCE_POSERS, StepContext
+from rhycap_live.core.posers import STANCE_POSERS, StepContext, landing_index
 from rhycap_live.core.score import PLANT_TOLERANCE_M
 
 FORMS = tuple(sorted(STANCES))
@@ -100,3 +100,28 @@ def test_the_triangle_step_sweeps_its_free_foot_a_skim_above_the_floor() -> None
     assert np.allclose(free_xz[:, sweep], ctx.free_target[:, [0, 2]])
     assert np.array_equal(free_xz[:, settle], free_xz[:, sweep])
     assert np.allclose(free_y[:, settle], ctx.free_target[:, 1])
+
+
+@pytest.mark.parametrize("role", ROLES, ids=("head", "tail"))
+@pytest.mark.parametrize("to_form", FORMS)
+@pytest.mark.parametrize("from_form", FORMS)
+def test_the_landing_key_is_where_the_posers_set_the_free_foot_down_on_its_place(
+    from_form: int, to_form: int, role: tuple[float, float]
+) -> None:
+    """``landing_index`` (the score's landing) is the first key pose at which the free foot,
+    over its place, comes down (lower than the key before), and it stays on its place."""
+    body = adult()
+    e = np.linspace(0.0, 1.0, 5)
+    pose = kp.standing(body, np.zeros(5), np.zeros(5), np.zeros(5))
+    stance = np.full(5, kp.RIGHT)
+    ctx = _step(pose, stance, to_form, e, role)
+    keys = _keys(pose, ctx, from_form, to_form)
+    xz = keys[:, :, kp.foot_xz(kp.LEFT)]
+    y = keys[:, :, kp.foot(kp.LEFT, kp.FOOT_Y)]
+    placed = np.all(np.abs(xz - ctx.free_target[:, None, [0, 2]]) < 1e-9, axis=2)  # (M, K+1)
+    comes_down = placed[:, 1:] & (y[:, 1:] < y[:, :-1] - 1e-6)
+    first = np.argmax(comes_down, axis=1) + 1
+    assert comes_down.any(axis=1).all()
+    landing = 1 + landing_index(STANCE_GRAPH.compose(from_form, to_form))
+    assert np.all(first == landing), (first, landing)
+    assert placed[:, landing:].all()

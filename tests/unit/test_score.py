@@ -104,13 +104,22 @@ def test_every_composed_action_has_one_shape() -> None:
                 assert shape is not None
                 assert shape.phases == tuple(n.phase for n in path)
                 accent = path[shape.accent - 1]
-                if kind == "stance":
-                    assert accent.poser == "PF3"  # the landing
+                if kind == "stance":  # the landing: PF3, or the triangle step's settle
+                    assert accent.poser == ("PT1" if (a, b) == (4, 4) else "PF3")
                 else:
                     assert accent.phase == "action"
                     assert all(n.phase == "anticipation" for n in path[: shape.accent - 1])
     assert action_shape("stance", ["PH1"]) is None
     assert action_shape("dance", ["PT1"]) is None
+
+
+def test_the_triangle_steps_landing_is_its_settle_not_its_skimming_touch() -> None:
+    # 4 -> 4: shift_in rise lift | sink clear touch sweep settle; the foot is set down at
+    # the settle, the last key (the touch only skims the floor beside the stance foot)
+    shape = action_shape("stance", ["PT1", "PT2", "PF2", "PT3", "PF1", "PF3", "PF1", "PT1"])
+    assert shape is not None and shape.accent == 8
+    got = accent_times(shape, np.array([2.0]), np.array([2.8]), np.array([0.5]))
+    assert got == pytest.approx([2.8])
 
 
 def test_the_landing_is_the_touch_key_time() -> None:
