@@ -25,7 +25,15 @@ from . import keypose as kp
 from .accent import FACE, TAIL_BEND_MAX, accented_bend
 from .body import INDEX, LIMBS, Body
 from .posers import MIN_PELVIS
-from .reach import REACH, distance_floor, pelvis_ceiling, pitch_to_reach, soft_lower, soft_upper
+from .reach import (
+    REACH,
+    ankle_ceiling,
+    distance_floor,
+    pelvis_ceiling,
+    pitch_to_reach,
+    soft_lower,
+    soft_upper,
+)
 from .rotations import norm, rot_x, rot_y, rot_z
 
 Array = NDArray[np.float64]
@@ -45,6 +53,9 @@ ELBOW_POLES = np.array([[0.7, -1.0, -0.35], [-0.7, -1.0, -0.35]])
 #: than require: a foot's pitch and turn-out, eased into what the ankle allows.
 _FEET = np.array([False, False, True, True])
 PELVIS_EASE = 0.03
+#: ... and a lifted foot comes down over its last this many metres above where its leg
+#: would fold too far.
+FOOT_EASE = 0.03
 LEAN_EASE = 0.08
 REACH_EASE = 0.02
 
@@ -248,7 +259,7 @@ class PoseSolver:
         near, far = self.chains.reach
         arm, leg = LIMBS[0], LIMBS[2]
         self._arm_near, self._arm_far = float(near[0]), float(far[0])
-        self._leg_far = float(far[2])
+        self._leg_near, self._leg_far = float(near[2]), float(far[2])
         self._shoulders = off_rows(body, (arm.root, LIMBS[1].root))
         self._hips = off_rows(body, (leg.root, LIMBS[3].root))
 
@@ -284,6 +295,17 @@ class PoseSolver:
         ankles = np.stack([lower[:, b : b + 3] for b in kp.FOOT_BASE], axis=1)
         ceiling = np.maximum(pelvis_ceiling(hips, ankles, REACH * self._leg_far), MIN_PELVIS)
         return soft_upper(lower[:, kp.PELVIS_Y], ceiling, PELVIS_EASE)
+
+    def _kept_feet(self, lower: Array, root: Array, pelvis_rot: Array) -> Array:
+        """The ankles' targets ``(M, 2, 3)`` of key poses ``lower (M, LOWER)`` with the pelvis
+        at ``root (M, 3)`` (rotations ``(M, 3, 3)``): a lifted foot eased down where the pelvis
+        sinks onto it faster than it comes down (between key poses of a quick step), so that
+        its leg never folds closer than the knee allows (``REACH`` of its nearest reach)."""
+        feet = np.stack([lower[:, b : b + 3] for b in kp.FOOT_BASE], axis=1)
+        hips = root[:, None, :] + np.einsum("nij,kj->nki", pelvis_rot, self._hips)
+        limit = ankle_ceiling(hips, feet, self._leg_near / REACH)
+        feet[..., 1] = soft_upper(feet[..., 1], limit, FOOT_EASE)
+        return feet
 
     def _belt_lean(self, belt: Array, chest_pos: Array, yaw: Array, c: _Rows, lean: Array) -> Array:
         """A follower's lean ``(M,)`` bent further forward where his hands would not reach
@@ -383,7 +405,7 @@ class PoseSolver:
         hand_frame = np.where(carry, head_rot, reach_rot)
         hand_rot = np.repeat((hand_frame @ c.grip)[:, None], 2, axis=1)
 
-        feet_pos = np.stack([lower[:, b : b + 3] for b in kp.FOOT_BASE], axis=1)
+        feet_pos = self._kept_feet(lower, root, pelvis_rot)
         feet_yaw = np.stack([lower[:, b + kp.FOOT_YAW] for b in kp.FOOT_BASE], axis=1)
         feet_pitch = np.stack([lower[:, b + kp.FOOT_PITCH] for b in kp.FOOT_BASE], axis=1)
         feet_turn = rot_y(feet_yaw)

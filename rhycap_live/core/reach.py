@@ -35,7 +35,8 @@ def soft_upper(x: Array | float, limit: Array | float, width: Array | float) -> 
     knee = np.where(finite, limit, 0.0) - width
     over = np.maximum(x - knee, 0.0)
     eased = knee + width * -np.expm1(-over / width)
-    out: Array = np.where(finite & (x > knee), eased, x)
+    # (eased <= x exactly; the minimum keeps it so in rounding, for tiny x above a knee at 0)
+    out: Array = np.where(finite & (x > knee), np.minimum(eased, x), x)
     return out
 
 
@@ -63,6 +64,24 @@ def pelvis_ceiling(hips: Array, ankles: Array, reach: Array | float) -> Array:
     rise = np.sqrt(np.maximum(room, 0.0))
     each = np.where(room >= 0.0, ankles[..., 1] + rise - hips[..., 1], -np.inf)
     out: Array = np.min(each, axis=-1)
+    return out
+
+
+def ankle_ceiling(hips: Array, ankles: Array, nearest: Array | float) -> Array:
+    """The highest each ankle ``(N, L)`` (metres) may be at which its leg folds no closer
+    than ``nearest`` metres from hip to ankle (the knee's hinge range).
+
+    Args:
+        hips: ``(N, L, 3)`` each hip's place, metres (world).
+        ankles: ``(N, L, 3)`` the ankles' targets, metres; only their ``x, z`` are read.
+        nearest: the nearest a leg may fold, metres (scalar or broadcasting to ``(N, L)``).
+
+    An ankle at horizontal distance ``d`` from its hip must be at least
+    ``sqrt(nearest^2 - d^2)`` below it; ``+inf`` (no limit) where ``d >= nearest``.
+    """
+    d2 = (hips[..., 0] - ankles[..., 0]) ** 2 + (hips[..., 2] - ankles[..., 2]) ** 2
+    room = np.asarray(nearest, dtype=np.float64) ** 2 - d2
+    out: Array = np.where(room > 0.0, hips[..., 1] - np.sqrt(np.maximum(room, 0.0)), np.inf)
     return out
 
 

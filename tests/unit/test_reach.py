@@ -7,10 +7,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from rhycap_live.core import ik
-from rhycap_live.core.body import adult
-from rhycap_live.core.pose_solver import limb_chains
+from rhycap_live.core import keypose as kp
+from rhycap_live.core.body import INDEX, adult
+from rhycap_live.core.pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseSolver, limb_chains
 from rhycap_live.core.reach import (
     REACH,
+    ankle_ceiling,
     distance_floor,
     pelvis_ceiling,
     pitch_to_reach,
@@ -225,3 +227,40 @@ def test_a_hand_turns_round_its_bar_only_near_its_wrist_range() -> None:
     # (the grid is 0.25 degrees apart; near a half turn arccos magnifies its error)
     np.testing.assert_allclose(after[near], least[near], atol=5e-3)
     np.testing.assert_array_equal(ik._rolled(asked, np.zeros((m, 3)), cone), asked)
+
+
+def test_ankle_ceiling_keeps_the_ankle_at_the_nearest_fold() -> None:
+    rng = np.random.default_rng(4)
+    hips = rng.uniform(-0.3, 0.3, (50, 2, 3))
+    ankles = hips + rng.uniform(-0.15, 0.15, (50, 2, 3))
+    nearest = 0.22
+    top = ankle_ceiling(hips, ankles, nearest)
+    at = ankles.copy()
+    at[..., 1] = top
+    np.testing.assert_allclose(np.linalg.norm(at - hips, axis=-1), nearest, atol=1e-9)
+    assert np.all(top < hips[..., 1])
+    wide = ankle_ceiling(hips, hips + np.array([0.3, 0.0, 0.0]), nearest)
+    assert np.all(wide == np.inf)
+
+
+def test_a_pelvis_sinking_onto_a_lifted_foot_lowers_the_foot_and_clamps_nothing() -> None:
+    """The Groove session jazz-swing 215 at 39.87 s: in a quick step the tail dancer's pelvis
+    sank (0.84 -> 0.68 m in one frame) faster than his lifted foot came down (0.44 m, under
+    his hip), and the knee folded shut. The foot gives way instead; the other stays put."""
+    body = adult()
+    solver = PoseSolver(body, [HEAD_POSTURE, TAIL_POSTURE], [-1, 0])
+    lower = kp.standing(body, np.zeros(2), np.array([0.0, -0.78]), np.zeros(2))
+    upper = kp.head_pose(m=2)
+    assert not solver.solve(lower, upper).clamped.any()
+    low = lower.copy()
+    low[1, kp.PELVIS_Y] = 0.682
+    right = kp.FOOT_BASE[1]
+    low[1, right] = -0.095  # under the right hip
+    low[1, right + 1] = 0.436
+    poses = solver.solve(low, upper)
+    assert not poses.clamped.any()
+    ankles = [INDEX["l_ankle"], INDEX["r_ankle"]]
+    lifted, planted = poses.positions[1, ankles[1]], poses.positions[1, ankles[0]]
+    assert 0.3 < lifted[1] < 0.436  # lowered, not dropped
+    np.testing.assert_allclose(lifted[[0, 2]], low[1, [right, right + 2]], atol=1e-9)
+    np.testing.assert_allclose(planted, low[1, kp.FOOT_BASE[0] : kp.FOOT_BASE[0] + 3], atol=1e-9)
