@@ -47,6 +47,11 @@ MAX_ACTIVE = 8
 #: (seconds: at a fast tempo it still shows for a few frames, at a slow one it stays snappy).
 DECAY_SIXTEENTHS = 1.0
 DECAY_BOUNDS = (0.1, 0.25)
+#: A hit's still moment (:meth:`AccentState.lag`): the lion head's own motion (its gesture,
+#: under the accent) stops dead at the hit for ``HOLD_S``, then catches up, back on its own
+#: time ``STILL_S`` after the hit. Seconds.
+HOLD_S = 0.025
+STILL_S = 0.15
 #: The default accent level (``--accent``).
 DEFAULT_LEVEL = 0.6
 #: Size of an accent at velocity 0 and 127 (a soft hit still leaves a mark).
@@ -176,6 +181,23 @@ class AccentState:
         out.lions = self.lions
         out.start, out.decay, out.kind = self.start.copy(), self.decay.copy(), self.kind.copy()
         out.amplitude, out.sign = self.amplitude.copy(), self.sign.copy()
+        return out
+
+    def lag(self, t: float) -> Array:
+        """``(L,)`` how far (seconds) each lion head's own motion lags behind ``t``: a hit's
+        still moment, so that the body's speed has a minimum (a motion beat, ``core.score``)
+        on the hit whatever the gesture under it was doing. ``tau`` after a hit the lag is
+        ``tau`` up to ``HOLD_S`` (the motion stops dead), then eases back to 0 at ``STILL_S``
+        (a cubic with the same value and rate at both ends: the motion catches up, at most
+        1.6 times as fast, and rejoins its own time smoothly); the largest of the lions'
+        running hits counts (continuous)."""
+        tau = t - self.start  # (L, K)
+        live = (tau >= 0.0) & (tau < STILL_S)
+        tau = np.where(live, tau, 0.0)
+        u = np.clip((tau - HOLD_S) / (STILL_S - HOLD_S), 0.0, 1.0)
+        back = HOLD_S * (2.0 * u**3 - 3.0 * u**2 + 1.0) + (STILL_S - HOLD_S) * u * (1.0 - u) ** 2
+        lag = np.where(live, np.where(tau <= HOLD_S, tau, back), 0.0)
+        out: Array = lag.max(axis=1)
         return out
 
     def add_command(self, cmd: AccentCommand) -> None:

@@ -579,11 +579,16 @@ class Director:
         self, t: float, upper: Array, accents: AccentState
     ) -> tuple[Array, Array, Array]:
         """The solver's inputs for ``accents`` running at ``t``: the upper key poses
-        ``(N, UPPER)`` with the heads' accents added, the tails' bends ``(N,)`` and the
-        faces ``(N, FACE)``."""
+        ``(N, UPPER)`` with the heads' accents added (on their timeline sampled where a
+        hit's still moment holds it back, ``AccentState.lag``), the tails' bends ``(N,)``
+        and the faces ``(N, FACE)``."""
         accent = accents.evaluate(t)
         heads = self._heads
         upper = upper.copy()
+        lag = accents.lag(t)
+        for lion in np.flatnonzero(lag > 0.0):  # a hit's still moment (the lion head's own)
+            row = heads[lion : lion + 1]
+            upper[row] = self._upper.sample(t - float(lag[lion]), row.astype(np.float64))
         upper[heads] = accented_upper(upper[heads], accent.upper)
         bend = np.zeros(len(self.dancers))
         bend[heads + 1] = accent.tail

@@ -94,6 +94,44 @@ def test_an_accent_is_full_at_once_decays_and_is_gone_after_its_decay() -> None:
     assert not np.any(state.evaluate(0.49).upper)  # nothing before the hit
 
 
+def test_a_hits_still_moment_stops_the_heads_own_motion_dead_and_catches_up() -> None:
+    state = ac.AccentState(2)
+    assert not state.lag(0.0).any()
+    state.add(1, 0.5, ac.NOD, 1.0, 0.2)
+    ts = 0.5 + np.linspace(0.0, ac.STILL_S, 301)
+    lag = np.array([state.lag(t)[1] for t in ts])
+    assert not any(state.lag(t)[0] for t in ts)  # the other lion
+    held = ts - 0.5 <= ac.HOLD_S
+    np.testing.assert_allclose(lag[held], ts[held] - 0.5, atol=1e-12)  # stopped dead
+    rate = 1.0 - np.diff(lag) / np.diff(ts)  # how fast the motion under the accent goes
+    assert rate.min() >= -1e-9 and rate.max() <= 1.7  # never backwards, catches up
+    assert lag.max() <= 2.0 * ac.HOLD_S
+    assert abs(lag[-2]) < 1e-5 and np.abs(np.diff(rate)).max() < 0.1  # rejoins smoothly
+    assert state.lag(0.5 + ac.STILL_S)[1] < 1e-15 and state.lag(0.49)[1] == 0.0
+    state.add(1, 0.53, ac.JAW, 1.0, 0.2)  # a second hit: the larger lag, continuous
+    assert state.lag(0.53)[1] == pytest.approx(lag[np.searchsorted(ts, 0.53)], abs=1e-3)
+
+
+def test_a_hit_during_a_gesture_is_a_still_moment_of_the_lion_head() -> None:
+    """The frame pair after the accent snaps in: the head dancer's upper body moves far less
+    than the gesture alone moves it there (the body's speed has its minimum, a motion beat,
+    on the hit); the legs are the gesture's own."""
+    upper = [INDEX[n] for n in ("chest", "head", "l_elbow", "l_wrist", "r_elbow", "r_wrist")]
+    gesture = [note(0.5, 40)]  # push up
+    alone = [f.poses.positions[0] for f in frames(wired(), gesture, 1.5)]
+
+    def moved(run: list[np.ndarray], k: int, joints: list[int]) -> float:
+        return float(np.linalg.norm(run[k + 1][joints] - run[k][joints], axis=-1).mean())
+
+    k = max(range(35, 80), key=lambda i: moved(alone, i, upper))  # the gesture at full speed
+    hit = note((k - 0.6) / FPS, 43)  # a tom (stance 3: no action of its own): ear flick
+    marked = [f.poses.positions[0] for f in frames(wired(), [*gesture, hit], 1.5)]
+    assert not np.array_equal(marked[k][upper], alone[k][upper])  # the snap, at once
+    assert moved(marked, k, upper) < 0.4 * moved(alone, k, upper)  # the still moment
+    for i in range(len(alone)):
+        assert np.array_equal(marked[i][LEG_JOINTS], alone[i][LEG_JOINTS])
+
+
 def test_the_state_is_bounded_and_a_burst_keeps_the_newest() -> None:
     state = ac.AccentState(1)
     for k in range(3 * ac.MAX_ACTIVE):
