@@ -53,14 +53,24 @@ def bench_score(quick: bool = False, groove: Path | None = None) -> dict[str, An
                 f"no Groove MIDI sessions at {folder or '../shared/data/groove'}"
             )
         else:
-            for path in sessions:
-                trace = Path(tmp) / f"{path.stem}.jsonl"
-                replay(load_midi(path), default_mapping(), RunOptions(fps=FPS, trace=trace))
-                row = score_trace(trace).as_json()
-                out["groove"].append({"name": f"{path.parent.parent.name}/{path.stem}", **row})
-    groove_bas = [r["beat_alignment"] for r in out["groove"] if r["beat_alignment"] is not None]
-    out["groove_alignment_mean"] = sum(groove_bas) / len(groove_bas) if groove_bas else None
+            out["groove"] = [groove_row(path, Path(tmp)) for path in sessions]
+    out["groove_alignment_mean"] = alignment_mean(out["groove"])
     return out
+
+
+def groove_row(path: Path, folder: Path) -> dict[str, Any]:
+    """The score of the Groove session ``path`` replayed whole through the default mapping
+    at ``FPS`` (its trace written in ``folder``), as a report row named
+    ``drummer/session``."""
+    trace = folder / f"{path.stem}.jsonl"
+    replay(load_midi(path), default_mapping(), RunOptions(fps=FPS, trace=trace))
+    return {"name": f"{path.parent.parent.name}/{path.stem}", **score_trace(trace).as_json()}
+
+
+def alignment_mean(rows: list[dict[str, Any]]) -> float | None:
+    """The mean beat alignment of report ``rows`` (None without any)."""
+    bas = [r["beat_alignment"] for r in rows if r["beat_alignment"] is not None]
+    return sum(bas) / len(bas) if bas else None
 
 
 def _f(x: float | None, digits: int = 3) -> str:

@@ -6,7 +6,10 @@ sixteenth at the tempo of the hit, layered on whatever action runs. Its shape co
 pad (see :data:`SHAPES`): a **nod** (the kick: the lion head dips, the head dancer's chest
 bows), a **jaw** snap (the snare: the mouth snaps open, the head lifts a little), a **shake**
 (cymbals: the head rolls side to side, the eyes flash), an **ear** flick (toms: the ears
-flick, the head tips one way). The tail dancer's back echoes it, smaller.
+flick, the head tips one way). The tail dancer's back echoes it, smaller. Under it, the
+lion head's own motion (the gesture it is in) has a **still moment**: it stops dead at the
+hit and catches up within :data:`STILL_S` (:meth:`AccentState.lag`), so the body's speed
+has a minimum on the hit, the motion beat of ``core.score``, whatever the gesture was doing.
 
 It only rotates the upper body: offsets to the lion head's placement (the upper key-pose
 vector, ``core.keypose``: azimuth, elevation, reach, roll, pitch, lean; the head dancer's
