@@ -52,9 +52,11 @@ DECAY_SIXTEENTHS = 1.0
 DECAY_BOUNDS = (0.1, 0.25)
 #: A hit's still moment (:meth:`AccentState.lag`): the lion head's own motion (its gesture,
 #: under the accent) stops dead at the hit for ``HOLD_S``, then catches up, back on its own
-#: time ``STILL_S`` after the hit. Seconds.
+#: time ``STILL_S`` after the hit, before the next sixteenth at most tempos (a longer catch-up
+#: moved the gesture's own motion beats off the next hits: 0.15 s scored 0.923 on the Groove
+#: session jazz-swing 215, 0.09 s 0.936). Seconds.
 HOLD_S = 0.025
-STILL_S = 0.15
+STILL_S = 0.09
 #: The default accent level (``--accent``).
 DEFAULT_LEVEL = 0.6
 #: Size of an accent at velocity 0 and 127 (a soft hit still leaves a mark).
@@ -192,7 +194,7 @@ class AccentState:
         on the hit whatever the gesture under it was doing. ``tau`` after a hit the lag is
         ``tau`` up to ``HOLD_S`` (the motion stops dead), then eases back to 0 at ``STILL_S``
         (a cubic with the same value and rate at both ends: the motion catches up, at most
-        1.6 times as fast, and rejoins its own time smoothly); the largest of the lions'
+        1.9 times as fast, and rejoins its own time smoothly); the largest of the lions'
         running hits counts (continuous)."""
         tau = t - self.start  # (L, K)
         live = (tau >= 0.0) & (tau < STILL_S)

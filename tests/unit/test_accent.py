@@ -104,7 +104,7 @@ def test_a_hits_still_moment_stops_the_heads_own_motion_dead_and_catches_up() ->
     held = ts - 0.5 <= ac.HOLD_S
     np.testing.assert_allclose(lag[held], ts[held] - 0.5, atol=1e-12)  # stopped dead
     rate = 1.0 - np.diff(lag) / np.diff(ts)  # how fast the motion under the accent goes
-    assert rate.min() >= -1e-9 and rate.max() <= 1.7  # never backwards, catches up
+    assert rate.min() >= -1e-9 and rate.max() <= 2.0  # never backwards, catches up
     assert lag.max() <= 2.0 * ac.HOLD_S
     assert abs(lag[-2]) < 1e-5 and np.abs(np.diff(rate)).max() < 0.1  # rejoins smoothly
     assert state.lag(0.5 + ac.STILL_S)[1] < 1e-15 and state.lag(0.49)[1] == 0.0
