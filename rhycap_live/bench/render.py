@@ -35,6 +35,8 @@ from ..core.conductor import Conductor
 from ..core.director import Frame
 from ..core.mapping import Mapping
 from ..formats.play import load_play
+from .cloth import bench_cloth
+from .cloth import report_lines as cloth_lines
 from .engine import plays_dir
 from .planner import PROCESSION, troupe_stage
 from .report import spread_ms, verdict
@@ -146,6 +148,7 @@ def bench_render(quick: bool = False) -> dict[str, Any]:
     rows = [bench_render_case(lions, frames) for lions in LIONS]
     eight = next(r for r in rows if r["lions"] == max(LIONS))
     return {
+        "cloth": bench_cloth(quick),
         "renderer": rows[0]["renderer"],
         "rows": rows,
         "target": {
@@ -181,4 +184,4 @@ def report_lines(res: dict[str, Any]) -> list[str]:
         f"  target: {t['lions']} lions under {t['cpu_ms']:.0f} ms CPU outside GL a frame "
         f"({t['statistic']}): {verdict_text}"
     )
-    return lines
+    return lines + cloth_lines(res["cloth"])

@@ -568,7 +568,7 @@ def costume_model(palette: LionPalette, bind: PoseBatch | None = None) -> Skinne
     dark = 0.45 * np.asarray(palette.main)
     lining = flipped(surface(lining_pos, np.broadcast_to(dark, grid.shape)))
     # the cut edge between the cloth and its lining, all the way round
-    loop = _boundary(ROWS, COLUMNS)
+    loop = boundary(ROWS, COLUMNS)
     edge_pos = np.stack([grid.reshape(-1, 3)[loop], lining_pos.reshape(-1, 3)[loop]])
     edge = flipped(surface(edge_pos, np.broadcast_to(dark, edge_pos.shape), wrap=True))
     scales, su, sv = _scales(layout, palette)
@@ -605,7 +605,7 @@ def _rows(layout: _Layout, count: int, start: float = 0.0, end: float = 1.0) -> 
     return np.asarray(np.interp(at, s, fine), np.float64)
 
 
-def _boundary(rows: int, cols: int) -> NDArray[np.int_]:
+def boundary(rows: int, cols: int) -> NDArray[np.int_]:
     """Indices of a ``rows x cols`` grid's border, once round: the first row, the last
     column, the last row backwards, the first column backwards."""
     grid = np.arange(rows * cols).reshape(rows, cols)
@@ -618,6 +618,13 @@ def _drop_degenerate(mesh: Mesh) -> Mesh:
     t = mesh.indices
     area = np.linalg.norm(np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]), axis=1)
     return Mesh(mesh.positions, mesh.normals, mesh.colours, t[area > 1e-10])
+
+
+def sheet(points: NDArray[np.floating]) -> Array:
+    """``(L, ROWS, COLUMNS, 3)`` the outer cloth's grid out of skinned costume points
+    ``(L, V, 3)`` (positions or normals: the grid's vertices come first in the mesh)."""
+    p = np.asarray(points, np.float64)
+    return p[:, : ROWS * COLUMNS].reshape(p.shape[0], ROWS, COLUMNS, 3)
 
 
 def skin(

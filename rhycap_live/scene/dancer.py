@@ -109,6 +109,34 @@ def segment_mesh(segment: Segment, body: Body) -> Mesh:
     return uv_sphere(segment.radii[0])
 
 
+#: Segments around each tube ring of ``segment_mesh`` (``mesh.tapered_tube``'s default).
+TUBE_SEGMENTS = 12
+
+
+def surface_samples(body: Body, step: float = 0.03) -> tuple[Array, NDArray[np.int_]]:
+    """Points on the drawn surface of a dancer of ``body``: ``(P, 3)`` each in its
+    segment's joint frame (as ``segment_mesh``), and ``(P,)`` the segment (index into
+    ``SEGMENTS``) each lies on. A tube is sampled in rings of ``TUBE_SEGMENTS`` (the mesh's
+    own) at most ``step`` metres apart along the bone (its mesh is straight between its end
+    rings, so a sample can be mid-way); a piece of fixed size by its mesh's vertices."""
+    points, owner = [], []
+    phi = np.linspace(0.0, 2 * np.pi, TUBE_SEGMENTS, endpoint=False)
+    ring = np.stack([np.sin(phi), np.zeros_like(phi), np.cos(phi)], axis=-1)
+    for s, segment in enumerate(SEGMENTS):
+        if segment.child >= 0:
+            offset = body.offsets[segment.child]
+            r0, r1 = segment.radii
+            y = np.linspace(0.0, 1.0, max(2, int(np.ceil(np.linalg.norm(offset) / step)) + 1))
+            unit = (r0 + (r1 - r0) * y)[:, None, None] * ring + y[:, None, None] * [0, 1, 0]
+            m = _tube_placement(offset)
+            p = unit.reshape(-1, 3) @ m[:3, :3].T + m[:3, 3]
+        else:
+            p = segment_mesh(segment, body).positions.astype(np.float64)
+        points.append(p)
+        owner.append(np.full(len(p), s, dtype=np.int_))
+    return np.concatenate(points), np.concatenate(owner)
+
+
 def _translation(v: tuple[float, float, float]) -> Array:
     m = np.eye(4)
     m[:3, 3] = v

@@ -55,7 +55,7 @@ def merge(meshes: Sequence[Mesh]) -> Mesh:
     )
 
 
-def _grid_indices(rows: int, cols: int, wrap: bool) -> NDArray[np.uint32]:
+def grid_indices(rows: int, cols: int, wrap: bool) -> NDArray[np.uint32]:
     """Two triangles per quad of a ``rows x cols`` vertex grid (columns wrap if ``wrap``)."""
     r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols if wrap else cols - 1), indexing="ij")
     a = r * cols + c
@@ -85,7 +85,7 @@ def uv_sphere(radius: float = 1.0, rings: int = 12, segments: int = 16) -> Mesh:
         ),
         axis=-1,
     ).reshape(-1, 3)
-    return _mesh(radius * n, n, _grid_indices(rings + 1, segments, wrap=True))
+    return _mesh(radius * n, n, grid_indices(rings + 1, segments, wrap=True))
 
 
 def tapered_tube(r0: float, r1: float, segments: int = 12, caps: bool = True) -> Mesh:
@@ -98,7 +98,7 @@ def tapered_tube(r0: float, r1: float, segments: int = 12, caps: bool = True) ->
     side_n /= np.linalg.norm(side_n, axis=1, keepdims=True)
     pos = np.concatenate([r0 * ring, r1 * ring + [0.0, 1.0, 0.0]])
     nrm = np.concatenate([side_n, side_n])
-    meshes = [_mesh(pos, nrm, _grid_indices(2, segments, wrap=True)[:, [0, 2, 1]])]
+    meshes = [_mesh(pos, nrm, grid_indices(2, segments, wrap=True)[:, [0, 2, 1]])]
     if caps:
         for y, r, up in ((0.0, r0, -1.0), (1.0, r1, 1.0)):
             centre = np.array([[0.0, y, 0.0]])
@@ -166,7 +166,7 @@ def surface(
     ``uv_sphere``). Columns join the last to the first if ``wrap``."""
     rows, cols = points.shape[:2]
     pos = np.asarray(points, np.float64).reshape(-1, 3)
-    idx = _grid_indices(rows, cols, wrap)
+    idx = grid_indices(rows, cols, wrap)
     rgb = np.ones_like(pos) if colours is None else np.asarray(colours).reshape(-1, 3)
     return Mesh(pos.astype(np.float32), vertex_normals(pos, idx), rgb.astype(np.float32), idx)
 

@@ -50,3 +50,9 @@ def test_bench_render_reports_both_troupes(tmp_path: Path) -> None:
         assert row["fps"] > 0 and not row["blank"] and row["size"] == [1280, 720]
         assert 0 < row["cpu_outside_gl_ms_median"] <= row["cpu_outside_gl_ms_p95"]
     assert isinstance(res["target"]["pass"], bool)
+    # the cloth: the quick play and the sharp turn, measured
+    assert "dancers through the costume" in result.stdout
+    cloth = res["cloth"]["rows"]
+    assert cloth[0]["name"] == "sneaking_lion" and cloth[0]["frames"] > 10
+    assert cloth[-1]["name"].startswith("sharp turn") and cloth[-1]["frames"] == 26
+    assert all(r["worst_cm"] >= 0.0 and r["folded_triangles"] >= 0 for r in cloth)
