@@ -83,7 +83,8 @@ GRIDS = ((12.0, 25), (25.6, 120))
 DISC_RADII = (0.3, 0.8)
 #: Start and goal sit this far in from opposite corners, metres.
 CORNER_IN = 1.0
-#: No disc comes closer than the dancer radius plus this to a start, goal or tail, metres.
+#: No disc comes closer than the lion's room (``Body.clearance``) plus this to a start, goal
+#: or tail, metres.
 CLEAR = 0.3
 #: Seed of the random stages (retried upwards until a path exists).
 SEED = 20061
@@ -572,7 +573,8 @@ def troupe_stage(
     until every slot is free and every slot's plan finds a path."""
     if not 1 <= lions <= capacity:
         raise ValueError(f"lions must be 1..{capacity}, got {lions}")
-    radius = adult().radius
+    body = adult()  # planned as the show plans (``app.build_director``): the lion's room
+    radius = body.clearance
     xmin, zmin, xmax, zmax = -0.5 * width, -0.5 * depth, 0.5 * width, 0.5 * depth
     dx, dz, edge = SLOT_DX, SLOT_DZ, 1.0
     ncols = max(1, int((width - 2.0 * edge - 0.5 * dx) // dx) + 1)
@@ -604,7 +606,7 @@ def troupe_stage(
         obstacles = random_discs(rng, bounds, discs, keep, radius + CLEAR)
         name = f"<troupe {seed + attempt}>"
         stage = Stage(bounds, cell, obstacles, tuple(specs[:lions]), source=name)
-        planner = Planner(stage, radius)
+        planner = Planner(stage, radius, edge=body.radius)
         if not bool(np.all(planner.free(keep))):
             continue
         if all(planner.plan(s.start[:2], s.goal).path is not None for s in specs if s.goal):

@@ -293,8 +293,8 @@ class Planner:
         it keeps from every obstacle), metres."""
         self.narrow = None if narrow is None or not narrow < radius else float(narrow)
         """A smaller radius (one dancer's own circle) that tells a gap the lion cannot
-        fit through from a goal walled off: see :meth:`plan`."""
-        self._narrower: Planner | None = None
+        fit through from a goal walled off: see :meth:`plan` (its grid is built here too,
+        before the show)."""
         self.smoothing = smoothing
         self.cell = cell
         self.origin = (xmin, zmin)
@@ -317,6 +317,10 @@ class Planner:
         self._fields: OrderedDict[int, NDArray[np.int32]] = OrderedDict()
         self.fills = 0
         """How many NF1 fields this planner has filled (the rest of its plans shared one)."""
+        self._narrower: Planner | None = None
+        if self.narrow is not None:  # built now, not in the frame of the first failed plan
+            edge_narrow = min(self.edge, self.narrow)
+            self._narrower = Planner(stage, self.narrow, smoothing, cache_bytes, edge=edge_narrow)
 
     def forget(self) -> None:
         """Drop every NF1 field kept, so the next plan fills its own afresh (the benchmark
@@ -573,9 +577,10 @@ class Planner:
         else:
             nf = self._field.fill(goal_flat, stamped)
         if nf[start_cell] >= NF1_UNREACHED:
-            why = self._cannot_fit(start_t, goal_t, extra) or (
-                "no path: the goal is walled off from the start"
-            )
+            # the lion's size is told for the stage alone: round other lions (a detour,
+            # planned in a frame) it is not worth a second fill
+            fit = None if discs.shape[0] else self._cannot_fit(start_t, goal_t)
+            why = fit or "no path: the goal is walled off from the start"
             if discs.shape[0]:
                 why += f" (with {discs.shape[0]} temporary obstacle(s))"
             return Plan(goal_t, None, why)
@@ -593,23 +598,12 @@ class Planner:
         path = tuple((float(x0 + u * self.cell), float(z0 + v * self.cell)) for u, v in pts_uv)
         return Plan(goal_t, (start_t, *path[1:-1], goal_t), None)
 
-    def _cannot_fit(
-        self,
-        start: tuple[float, float],
-        goal: tuple[float, float],
-        extra: Sequence[tuple[float, float, float]],
-    ) -> str | None:
+    def _cannot_fit(self, start: tuple[float, float], goal: tuple[float, float]) -> str | None:
         """Why there is no path when one for the ``narrow`` circle exists (the reason of a
-        lion that would have to squeeze through a gap), else None. The planner for the
-        narrow circle is built the first time it is asked."""
-        if self.narrow is None:
+        lion that would have to squeeze through a gap), else None."""
+        if self._narrower is None or self.narrow is None:
             return None
-        if self._narrower is None:
-            narrow, edge = self.narrow, min(self.edge, self.narrow)
-            self._narrower = Planner(
-                self.stage, narrow, self.smoothing, self.cache_bytes, edge=edge
-            )
-        if self._narrower.plan(start, goal, extra).path is None:
+        if self._narrower.plan(start, goal).path is None:
             return None
         return (
             f"no path: the lion cannot fit: every way to the goal passes a gap narrower than "
