@@ -94,7 +94,7 @@ def test_watching_in_a_window_leaves_the_trace_byte_identical(tmp_path: Path) ->
 
 
 def test_a_click_on_the_floor_sets_the_goal_through_the_pipeline(tmp_path: Path) -> None:
-    target = np.array([-1.5, 0.0, 2.0])
+    target = np.array([-2.0, 0.0, -1.0])  # in the open: the lion's 0.75 m room from every prop
 
     def click(w: object) -> None:
         from rhycap_live.show.window import ShowWindow

@@ -220,7 +220,8 @@ def test_plans_from_a_service_change_nothing_and_a_silent_one_neither(silent: bo
     worked = troupe()
     nav = worked.navigator
     assert nav is not None and isinstance(nav.planner, Planner)
-    service = Service(Planner(nav.planner.stage, nav.planner.radius), silent)
+    p = nav.planner  # the service plans as the navigator does (its room, edge, narrow)
+    service = Service(Planner(p.stage, p.radius, narrow=p.narrow, edge=p.edge), silent)
     frames = []
     for k in range(600):
         frames.append(worked.advance(k / FPS))

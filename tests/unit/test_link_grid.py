@@ -43,7 +43,9 @@ def test_lines_are_the_sessions_sixteenths_and_line_0_a_bar(
     assert abs(t_line - t - 0.01) <= grid.sixteenth(t) / 2 + 1e-9
     origin = beat0 + grid.line_time(0) * bpm / 60.0
     assert origin / q == pytest.approx(round(origin / q), abs=1e-6)  # a Link bar
-    assert -1e-9 <= grid.line_time(0) < q * 60.0 / bpm + 1e-9  # the first bar from the start
+    # the first bar from the start; a session a hair (float noise, under a microsecond: the
+    # trace's resolution) past a bar line counts as on it
+    assert -1e-6 <= grid.line_time(0) < q * 60.0 / bpm + 1e-9
     assert grid.line_time(i) == pytest.approx(t_line)
     assert grid.bpm(t) == bpm
 
