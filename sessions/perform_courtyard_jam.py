@@ -321,10 +321,10 @@ def perform(out: Any, journal: Path, hits: list[Hit], seed: int) -> tuple[float,
     far the lock moved while playing (seconds).
 
     The show stamps each message on its own clock (seconds from its start, where its grid's
-    line 0 is), so the journal gives ``monotonic = show time + offset``. Its port's reading
-    thread stamps a message when it drains RtMidi's queue (every millisecond, later on a
-    busy machine) and the ones drained together by RtMidi's deltas, pulling the chain back
-    whenever a message would be stamped after its drain. So the clicks come at
+    line 0 is), so the journal gives ``monotonic = show time + offset``. It stamps a port's
+    first message when its frame drains the port (up to a frame late) and later ones by
+    RtMidi's deltas, pulling the chain back whenever a message would be stamped after the
+    frame that drained it: the chain starts late and settles. So the clicks come at
     irregular intervals (each at another phase of the show's frames), the earliest-stamped
     message sets the offset, and the drummer re-locks once a bar while playing.
     """

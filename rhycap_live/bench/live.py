@@ -10,8 +10,7 @@ the GIL the frame loop holds) plays kick note-ons (note 36) into a virtual port,
 so every message received is matched to its send and every missing one counted.
 
 - **latency** (:func:`bench_latency`), at 60 and at 120 fps: our
-  :class:`~rhycap_live.live.ports.PortInput` (RtMidi's own C++ queue, drained and stamped by
-  a reading thread every millisecond, taken by the frame)
+  :class:`~rhycap_live.live.ports.PortInput` (RtMidi's own C++ queue, drained every frame)
   in the frame loop of ``rhycap-live live`` (``run.loop.run_frames`` on the wall clock:
   prepare the frame while waiting for its time, then poll, ``Conductor.feed``,
   ``Conductor.due``, ``Director.schedule``, ``Director.advance``): a troupe of ``lions``
@@ -19,7 +18,7 @@ so every message received is matched to its send and every missing one counted.
   (:func:`rhycap_live.bench.planner.troupe_stage`; lions 1.. walk
   ``plays/procession.toml``, lion 0 dances to the kit), the default mapping's conductor on a
   fixed 150 BPM grid. One kick every ``HIT_EVERY`` s at a random phase (lion 0 is free for
-  each). Per kick: send -> the port's arrival stamp, send -> the poll that drained it (it waits
+  each). Per kick: send -> RtMidi's arrival stamp, send -> the poll that drained it (it waits
   for the frame), send -> that frame ready (after its advance: the **raw** latency, what
   a frame can show at best), and send -> the first frame that **shows its effect**. The
   effect is pluggable (:class:`Effect`); :class:`ActionStart` (the step the kick triggers
@@ -710,7 +709,7 @@ def _stat_row(label: str, s: dict[str, Any]) -> str:
 
 
 _RECEIVERS = {
-    "queue": "ours: PortInput (thread on RtMidi queue)",
+    "queue": "ours: PortInput (RtMidi queue)",
     "mido": "mido input, bare callback",
     "rtmidi_callback": "python-rtmidi set_callback",
 }

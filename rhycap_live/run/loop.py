@@ -314,7 +314,7 @@ def run_frames(run: Run) -> RunSummary:
                     # and the next instant's steps and plans, in what is left
                     work_ahead(budget(AHEAD_BUDGET_S, partial(_left, clock, k / fps)))
                     accents_ahead(k / fps)
-                    while clock.now() < k / fps - LISTEN_S:  # take hits as they come
+                    while clock.now() < k / fps - LISTEN_S:  # stamp hits as they come
                         clock.wait(clock.now() + LISTEN_S)
                         director.await_poses(0.0)  # the pose process's answer, once it came
                         # and solve their accents before the frame, while there is time

@@ -94,9 +94,10 @@ class PortEvents:
 
     def listen(self) -> bool:
         """Poll every port now and keep what came for its frame: called while the loop
-        waits, so the loop knows of a hit before the frame's time (its accents are solved
-        in the wait). The ports stamp on arrival, so the stamps do not depend on when
-        this polls. Whether anything came."""
+        waits, so a port stamps a message a millisecond or two after it arrived rather
+        than at the next frame's poll (a port stamps the first message of a run, and any
+        whose RtMidi deltas add up to more than the time since, on the poll). Whether
+        anything came."""
         held = len(self._held)
         for port in self.ports:
             self._held += port.poll()

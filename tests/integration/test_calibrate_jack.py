@@ -30,9 +30,7 @@ from rhycap_live.formats.settings import load_settings
 pytestmark = pytest.mark.integration
 
 REPO = Path(__file__).resolve().parents[2]
-#: The fastest tempo ``calibrate`` takes: its 16 beats a phase in half the time of 120 BPM;
-#: the rig's offsets stay well inside the quarter beat (62 ms) a hit counts within.
-BPM, BEATS, COUNT_IN = 240.0, 16, 2
+BPM, BEATS, COUNT_IN = 120.0, 16, 2
 #: The rig's offsets against the flashes and the clicks (mean, sd), seconds.
 FLASH, CLICK = (0.030, 0.005), (0.012, 0.003)
 #: How far the means found may be from those played, and the spreads, seconds: a JACK

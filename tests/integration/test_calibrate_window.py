@@ -24,9 +24,6 @@ from rhycap_live.run.clock import WallClock
 pytestmark = [pytest.mark.integration, pytest.mark.usefixtures("headless_gl")]
 
 SECONDS = 3.0
-#: Draws a second of the replays in a window (a quarter of the frame rate: some 40 draws,
-#: each checked): llvmpipe's drawing is most of these tests' time.
-DRAW_RATE = 15.0
 
 
 def replay_trace(tmp_path: Path, name: str, ahead: float | None) -> tuple[Path, list]:
@@ -45,8 +42,7 @@ def replay_trace(tmp_path: Path, name: str, ahead: float | None) -> tuple[Path, 
 
     def factory(show: Show) -> Noting:
         manual = ManualTime(100.0)
-        clock = WallClock(manual, manual.sleep)
-        return Noting(show, (320, 180), clock=clock, visible=False, draw_rate=DRAW_RATE)
+        return Noting(show, (320, 180), clock=WallClock(manual, manual.sleep), visible=False)
 
     trace = tmp_path / f"{name}.jsonl"
     options = RunOptions(seconds=SECONDS, trace=trace, av_offset_s=ahead or 0.0)
@@ -55,19 +51,13 @@ def replay_trace(tmp_path: Path, name: str, ahead: float | None) -> tuple[Path, 
     return trace, drawn
 
 
-@pytest.fixture(scope="module")
-def headless_trace(tmp_path_factory: pytest.TempPathFactory) -> bytes:
-    """The headless replay's trace, the one every windowed replay must give."""
-    trace, _ = replay_trace(tmp_path_factory.mktemp("headless"), "headless", None)
-    return trace.read_bytes()
-
-
 @pytest.mark.parametrize("ahead", [0.1, -0.05])
 def test_a_window_draws_its_offset_ahead_and_the_trace_is_the_headless_one(
-    tmp_path: Path, ahead: float, headless_trace: bytes
+    tmp_path: Path, ahead: float
 ) -> None:
+    headless, _ = replay_trace(tmp_path, "headless", None)
     windowed, drawn = replay_trace(tmp_path, "window", ahead)
-    assert windowed.read_bytes() == headless_trace
+    assert windowed.read_bytes() == headless.read_bytes()
     assert len(drawn) > 10
     # the newest frame made by then: its offset ahead of the wall clock, within a frame
     for wall, t in drawn:

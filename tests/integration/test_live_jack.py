@@ -45,8 +45,8 @@ def test_hits_arrive_with_their_timing(jack: dict[str, str], midi_api: str, tmp_
     trace = tmp_path / "live.jsonl"
     show = start_show(jack, "rhy-kit-a", trace, "--seconds", "6", api=midi_api)
     out = open_sender("rhy-kit-a", midi_api)
-    # the show says its port's state at its first frame: the hits come from then on, all
-    # within its 6 s (the port stamps them on arrival however late a starting show polls)
+    # the show says its port's state at its first frame: from then on it polls on time (a
+    # run's first message is stamped on the poll, and a show still starting polls late)
     assert show.stderr is not None
     first = show.stderr.readline()
     assert "port rhy-kit-a: connected" in first, first
