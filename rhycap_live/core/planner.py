@@ -55,7 +55,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import sway
-from .stage import Box, Circle, Polygon, Stage, obstacle_distance
+from .stage import Box, Circle, Polygon, Stage
 
 Array = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -484,7 +484,7 @@ class Planner:
         distance to the nearest obstacle, or to the stage edge plus ``radius - edge`` (the
         dancer fits where it is at least ``radius``), metres."""
         pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        obstacles = obstacle_distance(self.stage.obstacles, pts)
+        obstacles = self.stage.obstacle_distance(pts)
         out: Array = np.minimum(obstacles, self.stage.edge_distance(pts) + self.radius - self.edge)
         return out
 
@@ -665,7 +665,7 @@ class Planner:
         """Why the dancer cannot stand at world ``point (2,)`` (the end of a sentence about
         it), or None when the exact clearance there is at least ``radius``."""
         pts = point[None, :]
-        if obstacle_distance(self.stage.obstacles, pts)[0] < self.radius:
+        if self.stage.obstacle_distance(pts)[0] < self.radius:
             return f"is inside an obstacle (grown by the planning radius {self.radius:g} m)"
         if self.stage.edge_distance(pts)[0] < self.edge:
             return f"is closer to the stage edge than the dancer radius {self.edge:g} m"

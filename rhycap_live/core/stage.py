@@ -153,10 +153,15 @@ class Stage:
         )
         return out
 
+    def obstacle_distance(self, points: Array) -> Array:
+        """:func:`obstacle_distance` of ``points (M, 2)`` on this stage's obstacle table
+        (made once): ``(M,)`` metres."""
+        return self._table.distance(points)
+
     def clearance(self, points: Array) -> Array:
         """Free room ``(M,)`` around ``points (M, 2)``: distance to the nearest obstacle or
         stage edge, metres (negative inside an obstacle or off the stage)."""
-        out: Array = np.minimum(self._table.distance(points), self.edge_distance(points))
+        out: Array = np.minimum(self.obstacle_distance(points), self.edge_distance(points))
         return out
 
     @cached_property

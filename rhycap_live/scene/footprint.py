@@ -18,10 +18,10 @@ from numpy.typing import NDArray
 
 from ..core.body import Body
 from ..core.pose_solver import PoseBatch
-from ..core.stage import Box, Circle, Stage
+from ..core.stage import Stage
 from .lion_model import BONES, COSTUME, LION_HEAD, lion_bones, lion_mesh
 from .palette import PALETTES
-from .stage_model import PROP_HEIGHT
+from .stage_model import prop_height
 
 Array = NDArray[np.float64]
 
@@ -65,19 +65,13 @@ def lion_vertices(parts: LionParts, poses: PoseBatch, t: float) -> Array:
     return out
 
 
-def _kind(obstacle: Circle | Box | object) -> str:
-    if isinstance(obstacle, Circle):
-        return "circle"
-    return "box" if isinstance(obstacle, Box) else "polygon"
-
-
 def prop_depth(stage: Stage, vertices: Array) -> Array:
     """``(L, V)``: how deep each vertex is inside a prop, metres (0 outside every prop or
     above it)."""
     flat = vertices.reshape(-1, 3)
     depth = np.zeros(flat.shape[0])
     for obstacle in stage.obstacles:
-        low = np.flatnonzero(flat[:, 1] < PROP_HEIGHT[_kind(obstacle)])
+        low = np.flatnonzero(flat[:, 1] < prop_height(obstacle))
         if low.size:
             inside = -obstacle.distance(flat[low][:, [0, 2]])
             depth[low] = np.maximum(depth[low], inside)

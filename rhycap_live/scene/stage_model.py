@@ -29,6 +29,15 @@ WING_EDGE = (0.08, 0.05, 0.04)
 
 #: Height of the props standing for obstacles, metres.
 PROP_HEIGHT = {"circle": 0.55, "box": 0.45, "polygon": 0.35}
+
+
+def prop_height(obstacle: Obstacle) -> float:
+    """How tall the prop standing for ``obstacle`` is, metres."""
+    if isinstance(obstacle, Circle):
+        return PROP_HEIGHT["circle"]
+    return PROP_HEIGHT["box" if isinstance(obstacle, Box) else "polygon"]
+
+
 #: How far the wooden stage reaches past the stage bounds, and its thickness, metres.
 STAGE_MARGIN, STAGE_THICKNESS = 0.6, 0.12
 #: Bones of the goal model: the greens, the butterfly's body, its left and right wings.
@@ -67,7 +76,7 @@ def prop_mesh(obstacle: Obstacle) -> Mesh:
     """An obstacle as a prop: a lacquered drum stool (circle), a chest (box), a low wall
     (polygon), each with a gold top."""
     if isinstance(obstacle, Circle):
-        h = PROP_HEIGHT["circle"]
+        h = prop_height(obstacle)
         r = obstacle.r
         body = tapered_tube(r, r * 0.92, segments=24).transformed(_scale_y(h))
         top = tapered_tube(r * 0.95, r * 0.95, segments=24).transformed(
@@ -76,7 +85,7 @@ def prop_mesh(obstacle: Obstacle) -> Mesh:
         parts = [body.coloured(LACQUER), top.coloured(GOLD)]
         return merge(parts).transformed(_translate(obstacle.x, 0.0, obstacle.z))
     if isinstance(obstacle, Box):
-        h = PROP_HEIGHT["box"]
+        h = prop_height(obstacle)
         w, d = obstacle.xmax - obstacle.xmin, obstacle.zmax - obstacle.zmin
         cx, cz = (obstacle.xmin + obstacle.xmax) / 2, (obstacle.zmin + obstacle.zmax) / 2
         return merge(
@@ -85,7 +94,7 @@ def prop_mesh(obstacle: Obstacle) -> Mesh:
                 box((w * 1.02, 0.03, d * 1.02), (cx, h, cz)).coloured(GOLD),
             ]
         )
-    return prism(obstacle, PROP_HEIGHT["polygon"])
+    return prism(obstacle, prop_height(obstacle))
 
 
 def prism(polygon: Polygon, height: float) -> Mesh:
