@@ -474,15 +474,19 @@ class Director:
         next ``prepare`` starts anyway.
 
         Before that it plans ahead the goal commands whose start is known
-        (:meth:`_goals_ready`): itself, or, with ``plans``, by asking that service (a
-        planner in another process: the live loop's) and keeping its answers; an instant
-        with goals whose plans are still being made waits for them before it starts."""
+        (:meth:`_goals_ready`) and the replans lions take at their next steps
+        (``Navigator.plans_wanted``: detours round other lions, strayed steps): itself, or,
+        with ``plans``, by asking that service (a planner in another process: the live
+        loop's) and keeping its answers; an instant with goals or steps whose plans are
+        still being made waits for them before it starts."""
         started = self.t if self._prepared is None else self._prepared.t
         nav = self.navigator
         asked: list[tuple[float, PlanKey]] = []
+        replans: list[PlanKey] = []
         if nav is not None:
             if plans is None:
-                for _, key in self._goals_ready(started):
+                wanted = [key for _, key in self._goals_ready(started)] + nav.plans_wanted()
+                for key in wanted:
                     if not more():
                         return
                     nav.plan_ahead(key)
@@ -490,12 +494,15 @@ class Director:
                 for key, plan in plans.answers():
                     nav.keep_ahead(key, plan)
                 asked = self._goals_ready(started)
-                plans.ask([key for _, key in asked])
+                replans = nav.plans_wanted()
+                plans.ask([key for _, key in asked] + replans)
         ahead = self._ahead
         if ahead is None and self._queue:
             t_next = self._queue[0][0]
             if any(t_goal == t_next for t_goal, _ in asked):
                 return  # its goals' plans are coming from the service
+            if replans and self._steps_at(t_next, {key[0] for key in replans}):
+                return  # a lion stepping then has its replan coming from the service
             if t_next > started + _DUE_EPS and more():  # (a late one: the next prepare's)
                 t_next, entries = self._pop_instant()
                 fork = self._fork()
@@ -504,6 +511,13 @@ class Director:
         if ahead is not None:
             while more() and not ahead.step():
                 pass
+
+    def _steps_at(self, t: float, lions: set[int]) -> bool:
+        """Some of ``lions`` has an action command queued at ``t``."""
+        return any(
+            at == t and isinstance(cmd, ActionCommand) and cmd.lion in lions
+            for at, _, cmd in self._queue
+        )
 
     def _pop_instant(self) -> tuple[float, list[_Entry]]:
         """Take the first instant's entries off the queue (in the order scheduled)."""
@@ -747,6 +761,8 @@ class Director:
             self.stance_form[c.lion] = to_form
             if nav is not None and nav.stepped(c.lion, head_ctx.pelvis_target[i]):
                 self._schedule_finale(c, t + c.seconds)
+        if nav is not None:
+            nav.want_plans(lions.tolist(), self.places)
         return records
 
     def _step_contexts(

@@ -31,13 +31,18 @@ class PlanLike(Protocol):
     def reason(self) -> str | None: ...
 
 
-#: A plan made ahead: the lion, its start (where its head dancer's step ends) and the goal.
-PlanKey = tuple[int, tuple[float, float], tuple[float, float]]
+#: Discs ``(x, z, radius)`` (metres) a plan treats as obstacles besides the stage's: the
+#: other lions' dancers of a detour, none for a goal's plan.
+Discs = tuple[tuple[float, float, float], ...]
+
+#: A plan made ahead: the lion, its start (where its head dancer's step ends), the goal and
+#: the discs (see :data:`Discs`) it plans round.
+PlanKey = tuple[int, tuple[float, float], tuple[float, float], Discs]
 
 
 class PlanService(Protocol):
     """Plans made elsewhere (another process) for ``Director.work_ahead``: the same pure
-    function of start and goal as the stage's planner."""
+    function of start, goal and discs as the stage's planner."""
 
     def ask(self, keys: Sequence[PlanKey]) -> None:
         """Plan each of ``keys`` (a key asked already is not planned again)."""
@@ -217,17 +222,14 @@ def _steer_xz(
     pz: float,
     facing: float,
     advance: float,
-    near: float | None = None,
 ) -> Steer:
     """:func:`steer` towards ``goal`` in plain floats: ``lists`` the path's waypoints and
     arclengths as lists (None: no path of two points or more; ``has_path``: any path), the
-    pelvis at ``(px, pz)``; ``near`` the arclength of the path's point nearest the pelvis,
-    if known."""
+    pelvis at ``(px, pz)``."""
     tx, tz = float(goal[0]), float(goal[1])
     if lists is not None:
         points, arcs = lists
-        if near is None:
-            near = _nearest_xz(points, arcs, px, pz)[0]
+        near = _nearest_xz(points, arcs, px, pz)[0]
         tx, tz = _point_at_xz(points, arcs, near + LOOKAHEAD)
     to_goal = math.hypot(goal[0] - px, goal[1] - pz)
     dx, dz = tx - px, tz - pz
@@ -360,7 +362,7 @@ class Navigator:
     """The playacting level of a troupe on a stage: goals, plans, leading, safe steps.
 
     Plans see the stage only, so every plan to a goal shares that goal's NF1 field (see
-    ``core.planner.Planner``): a lion is planned when its goal changes, when it has strayed
+    ``core.planner.Planner``): a lion is planned when its goal changes, when a step ends
     more than ``STRAY`` from its path, and while it has no path. Other lions are moving
     obstacles handled along the path by local avoidance, not by replanning: a step that
     would bring a dancer within two dancer radii of another lion's dancer at any time of the
@@ -370,11 +372,16 @@ class Navigator:
     stride, lowest NF1 value at the head's landing), and when none fits the lion steps on
     the spot. A lion obstructed ``STUCK``
     times without coming nearer its goal (a greedy fan is caught in front of a standing
-    lion: the potential field's local minimum) is replanned once with the other lions'
-    dancers as obstacles (the paper's planner on the grown grid plus discs: a detour, or a
-    reason why there is none). Lions are handled in index order, so when two want the same
-    place the lower index goes first. A goal command takes the plan made ahead for it
-    (:meth:`plan_ahead`, in quiet frames) when its start and goal are the same.
+    lion: the potential field's local minimum) is replanned with the other lions' dancers
+    as obstacles (the paper's planner on the grown grid plus discs: a detour, or a reason
+    why there is none). Such a detour, and the replan of a step that strays, is asked for
+    when the step starts (:meth:`want_plans`: from where that step ends, round where the
+    others' steps end) and taken when the lion's next step starts, so that a planner
+    elsewhere has the step's time to make it (``Director.work_ahead``); one not made by
+    then is made in that frame, the same plan either way. Lions are handled in index
+    order, so when two want the same place the lower index goes first. A goal command
+    takes the plan made ahead for it (:meth:`plan_ahead`, in quiet frames) when its start
+    and goal are the same.
 
     Args:
         planner: the stage's planner (its grid is built once and reused by every plan).
@@ -409,11 +416,16 @@ class Navigator:
         self._steps = [0] * len(goals)
         self._blocked = [0] * len(goals)
         self._best = [np.inf] * len(goals)  # lowest NF1 value at the head since the plan
-        # plans made ahead: (lion, start, goal) -> plan (see ``plan_ahead``)
+        # plans made ahead: (lion, start, goal, discs) -> plan (see ``plan_ahead``)
         self._ahead: dict[PlanKey, PlanLike] = {}
+        # lion -> the plan it takes when its next step starts (see ``want_plans``)
+        self._wanted: dict[int, PlanKey] = {}
         self._path_lists: dict[int, tuple[Array, list[list[float]], list[float]]] = {}
         self.ahead_used = 0
         """How many plans made ahead (:meth:`plan_ahead`) a goal command has used."""
+        self.wanted_ahead = 0
+        """How many plans wanted at a step's start (:meth:`want_plans`) were made ahead of
+        the next step taking them."""
         for goal in goals:
             if goal is not None:
                 planner.prefetch(goal)
@@ -427,6 +439,7 @@ class Navigator:
         out.routes = [replace(r, trail=list(r.trail)) for r in self.routes]
         out._steps, out._blocked = list(self._steps), list(self._blocked)
         out._best = list(self._best)
+        out._wanted = dict(self._wanted)
         return out
 
     def take(self, fork: Navigator) -> None:
@@ -437,7 +450,7 @@ class Navigator:
         """Fill the field of a goal known ahead (a goal key) now, before the show."""
         self.planner.prefetch(goal)
 
-    def _others(self, lion: int, places: Array) -> list[tuple[float, float, float]]:
+    def _others(self, lion: int, places: Array) -> Discs:
         """Discs of the other lions' dancers (``places (N, 2)`` pelvis targets by dancer row)
         as obstacles for ``lion``'s detour plan; dancers already touching its head are left
         out (the step check keeps them apart)."""
@@ -459,34 +472,67 @@ class Navigator:
             on_goal = goal is not None and np.hypot(x - goal[0], z - goal[1]) <= 2.0 * self.radius
             if not (touching or on_goal):
                 out.append((x, z, disc))
-        return out
+        return tuple(out)
 
     @staticmethod
     def ahead_key(lion: int, places: Array, goal: tuple[float, float]) -> PlanKey:
         """The key of a plan ahead of ``lion`` from where its head dancer's step ends
-        (``places (N, 2)``) to ``goal``."""
-        return (lion, (float(places[2 * lion, 0]), float(places[2 * lion, 1])), goal)
+        (``places (N, 2)``) to ``goal``, on the stage alone."""
+        return (lion, (float(places[2 * lion, 0]), float(places[2 * lion, 1])), goal, ())
 
     def has_ahead(self, key: PlanKey) -> bool:
         """The plan ahead ``key`` was made and is kept (see :meth:`plan_ahead`)."""
         return key in self._ahead
 
     def plan_ahead(self, key: PlanKey) -> bool:
-        """Plan ``key`` (:meth:`ahead_key`) now, for a goal command due later (the director
-        calls this in the wait after a frame). Kept until that command uses it (see
-        :meth:`keep_ahead`). False when that plan is kept already (nothing was done)."""
+        """Plan ``key`` (:meth:`ahead_key`, or one of :meth:`plans_wanted`) now, for
+        a goal command due later or a lion's next step (the director calls this in the wait
+        after a frame). Kept until used (see :meth:`keep_ahead`). False when that plan is
+        kept already (nothing was done)."""
         if key in self._ahead:
             return False
-        self.keep_ahead(key, self.planner.plan(key[1], key[2]))
+        self.keep_ahead(key, self.planner.plan(*key[1:]))
         return True
 
     def keep_ahead(self, key: PlanKey, plan: PlanLike) -> None:
         """Keep ``plan``, made ahead for ``key`` (here or by a ``PlanService``), until the
-        goal command uses it; an older plan ahead of the lion to the same goal is dropped."""
-        lion, _, goal = key
-        for old in [k for k in self._ahead if k[0] == lion and k[2] == goal and k != key]:
-            del self._ahead[old]
+        goal command or the step uses it; an older plan ahead of the lion to the same goal
+        is dropped. A detour the lion no longer waits for is not kept."""
+        lion, _, goal, discs = key
+        wanted = self._wanted.get(lion)
+        if key != wanted:
+            if discs:
+                return
+            for old in [k for k in self._ahead if k[0] == lion and k[2] == goal]:
+                if old not in (key, wanted):
+                    del self._ahead[old]
         self._ahead[key] = plan
+
+    def want_plans(self, lions: Sequence[int], places: Array) -> None:
+        """After ``lions`` have started their steps (``places (N, 2)``: where every
+        dancer's step ends), the replans due when their next steps start, from where these
+        steps end (see :meth:`plans_wanted`): a lion now ``STUCK`` is planned round the
+        other lions' dancers, one whose head's step ends more than ``STRAY`` from its path
+        is planned again."""
+        for lion in lions:
+            route = self.routes[lion]
+            if route.goal is None or route.arrived:
+                continue
+            key = self.ahead_key(lion, places, route.goal)
+            if self._blocked[lion] >= self.STUCK:
+                key = (*key[:3], self._others(lion, places))
+            elif route.path is None or len(route.path) < 2:
+                continue  # retried at its steps (a quick answer: no path on the same field)
+            else:
+                points, arcs = self._lists(lion)
+                if _nearest_xz(points, arcs, *key[1])[1] <= self.STRAY:
+                    continue
+            self._wanted[lion] = key
+
+    def plans_wanted(self) -> list[PlanKey]:
+        """The plans lions take at their next steps (:meth:`want_plans`) that are not made
+        yet, by lion: what to plan ahead."""
+        return [key for _, key in sorted(self._wanted.items()) if key not in self._ahead]
 
     def replan(self, t: float, lion: int, places: Array) -> PlanRecord | None:
         """Plan ``lion`` from where its head dancer's step ends to its goal (on the stage's
@@ -495,13 +541,15 @@ class Navigator:
         route = self.routes[lion]
         if route.goal is None:
             return None
-        start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
-        extra = self._others(lion, places) if self._blocked[lion] >= self.STUCK else []
+        wanted = self._wanted.pop(lion, None)
+        key = wanted or self.ahead_key(lion, places, route.goal)
         self._blocked[lion] = 0
         self._best[lion] = np.inf
-        plan = None if extra else self._ahead.pop((lion, start, route.goal), None)
+        plan = self._ahead.pop(key, None)
         if plan is None:
-            plan = self.planner.plan(start, route.goal, extra)
+            plan = self.planner.plan(*key[1:])
+        elif wanted is not None:
+            self.wanted_ahead += 1
         else:
             self.ahead_used += 1
         path = None if plan.path is None else np.asarray(plan.path, dtype=np.float64)
@@ -524,10 +572,11 @@ class Navigator:
         finishes, the next follows the new path."""
         route = self.routes[lion]
         start = (float(places[2 * lion, 0]), float(places[2 * lion, 1]))
-        for old in [k for k in self._ahead if k[0] == lion and k != (lion, start, goal)]:
+        for old in [k for k in self._ahead if k[0] == lion and k != (lion, start, goal, ())]:
             del self._ahead[old]  # made ahead from elsewhere, or to another goal: stale
         route.goal = goal
         route.arrived = False
+        self._wanted.pop(lion, None)
         route.path, route.reason, route.arc = None, None, None
         self._blocked[lion] = 0
         record = self.replan(t, lion, places)
@@ -547,17 +596,14 @@ class Navigator:
         :meth:`_replan_due` is replanned from ``places (N, 2)``, then steered (see
         :func:`steer`) from its head dancer's pelvis ``pelvis (M, 2)`` and ``facing (M,)``,
         a full stride moving it ``advance (M,)`` metres. Returns the plan records to trace
-        and the steps' facing and stride ``(M,)``. The paths' waypoints are kept as lists and
-        the nearest point of a path is found once for both."""
+        and the steps' facing and stride ``(M,)``. The paths' waypoints are kept as lists."""
         records: list[PlanRecord] = []
         out_facing, out_stride = facing.copy(), np.empty(len(lions))
         xz, yaws, fulls = pelvis.tolist(), facing.tolist(), advance.tolist()
         for i, lion in enumerate(lions):
             (px, pz), yaw = xz[i], yaws[i]
             route = self.routes[lion]
-            replan, near = self._replan_due(lion, px, pz)
-            if replan:
-                near = None
+            if self._replan_due(lion):
                 record = self.replan(t, lion, places)
                 if record is not None:
                     records.append(record)
@@ -568,27 +614,20 @@ class Navigator:
             else:
                 path = route.path
                 kept = self._lists(lion) if path is not None and len(path) >= 2 else None
-                step = _steer_xz(kept, path is not None, route.goal, px, pz, yaw, fulls[i], near)
+                step = _steer_xz(kept, path is not None, route.goal, px, pz, yaw, fulls[i])
             out_facing[i], out_stride[i] = step.facing, step.stride
         return records, out_facing, out_stride
 
-    def _replan_due(self, lion: int, px: float, pz: float) -> tuple[bool, float | None]:
-        """Whether ``lion`` replans before its next step, its head dancer's pelvis at
-        ``(px, pz)``: no path yet (every ``REPLAN_EVERY`` steps), strayed more than ``STRAY``
-        from the path, or stuck behind other lions ``STUCK`` steps in a row; and the
-        arclength of the path's point nearest the pelvis, when it was found."""
+    def _replan_due(self, lion: int) -> bool:
+        """Whether ``lion`` replans before its next step: wanted when its last step started
+        (:meth:`want_plans`: strayed from its path, or stuck behind other lions), or no path
+        yet (every ``REPLAN_EVERY`` steps)."""
         route = self.routes[lion]
         if route.goal is None or route.arrived:
-            return False, None
-        if self._blocked[lion] >= self.STUCK:
-            return True, None
-        if route.path is None:
-            return (self._steps[lion] + lion) % self.REPLAN_EVERY == 0, None
-        if len(route.path) < 2:
-            return False, None
-        points, arcs = self._lists(lion)
-        near, gap = _nearest_xz(points, arcs, px, pz)
-        return gap > self.STRAY, near
+            return False
+        if lion in self._wanted:
+            return True
+        return route.path is None and (self._steps[lion] + lion) % self.REPLAN_EVERY == 0
 
     def _lists(self, lion: int) -> tuple[list[list[float]], list[float]]:
         """``lion``'s path (two waypoints or more) and its arclengths as lists, kept while

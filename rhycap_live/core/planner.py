@@ -16,6 +16,11 @@ configuration space: every obstacle (and the stage edge) is grown by ``r``.
   NF1 its pops are a steepest descent, which is how it runs); line-of-sight smoothing
   (greedy farthest-visible jumps, or the faster "halving") whose segments never leave free
   cells; the exact start and goal as the end points.
+* A detour (a plan round discs, the other lions): the discs are stamped into the grid and
+  the field is filled only in a window round them and the start, seeded at the window's
+  edge with the goal's own field (see :meth:`Planner._detour_field`); the whole grid is
+  filled only when the descent from the start finds that field turning back into the
+  window.
 
 How the NF1 fill works (exact, numpy only): a segmented min-plus scan along a run of free
 cells gives ``d[i] = min_j (d[j] + |i - j|)`` with two ``np.minimum.accumulate`` calls (the
@@ -69,6 +74,9 @@ any distance on a grid of fewer cells, which every grid up to 32768 x 32768 is).
 _TOL: Final = 1e-9  # grid units: points this close to a cell boundary count in both cells
 _CHUNK: Final = 1 << 16  # cell centres per call of an obstacle's distance function
 _REFINE: Final = 32  # candidates per refinement probe of the smoothing
+DETOUR_ROOM: Final = 1.0
+"""How far (metres) the window of a detour's fill reaches beyond its discs and its start
+(see :meth:`Planner.plan`): room to walk round the discs inside it."""
 _NEAR: Final = 2  # rings of cells searched to leave an exactly free start off the grid
 _GALLOP: Final = 64  # farthest probe of the first smoothing batch, in path cells
 _INT32_TOP = 2**31  # scan values must stay below this to work in int32 (else int64)
@@ -149,7 +157,6 @@ class _Field:
         self.pad_index: IntArray = (row_r + 1) * (w + 2) + col_r + 1  # row order -> padded
         # Internal "unreached" value: above any BFS distance (< n), small so BIG stays small.
         self.inf = n + 1
-        self.big = self.inf + max(h, w) + 1
         self.t64: IntArray = np.arange(n, dtype=np.int64)
         self.idx: IntArray = np.empty(n, dtype=np.int64)
         self.ch: BoolArray = np.empty(n, dtype=np.bool_)
@@ -160,49 +167,64 @@ class _Field:
 
         ``extra``: flat indices of free cells to treat as blocked for this fill.
         """
+        return self.fill_from(np.array([goal], dtype=np.int64), np.zeros(1, np.int64), extra)
+
+    def fill_from(
+        self, seeds: IntArray, values: IntArray, extra: IntArray | None = None
+    ) -> NDArray[np.int32]:
+        """:meth:`fill` from several cells, ``seeds (S,)`` flat ``row * W + col``, each
+        starting at its own ``values (S,)`` (grid steps, below ``NF1_UNREACHED``): each
+        cell gets the least ``value + steps`` over the seeds it reaches. Seeds that are
+        blocked (or in ``extra``) are left out."""
         h, w = self.h, self.w
         out = np.full((h + 2) * (w + 2), NF1_UNREACHED, dtype=np.int32)
-        g = int(self.rank[goal])
-        if g < 0:
-            return out
+        g_all = self.rank[seeds]
         ext = np.zeros(0, dtype=np.int64) if extra is None else np.unique(self.rank[extra])
         ext = ext[ext >= 0]
-        if ext.size and np.any(ext == g):
+        keep = (g_all >= 0) & ~np.isin(g_all, ext)
+        g, start = g_all[keep], values[keep].astype(np.int64)
+        if not g.size:
             return out
-        top = (max(self.rows.count, self.cols.count) + int(ext.size) + 2) * self.big
-        dt: type[np.integer[Any]] = np.int32 if top + 2 * self.inf < _INT32_TOP else np.int64
+        low = int(start.min())  # scanned from 0, so the values stay small
+        start -= low
+        # "unreached": above every distance; BIG above it and any run's length, so no scan
+        # of one run reaches into another
+        unreached = self.inf + int(start.max())
+        big = unreached + max(h, w) + 1
+        top = (max(self.rows.count, self.cols.count) + int(ext.size) + 2) * big
+        dt: type[np.integer[Any]] = np.int32 if top + 2 * unreached < _INT32_TOP else np.int64
         cut_rows: tuple[Work, Work] | None = None
         cut_cols: tuple[Work, Work] | None = None
         if ext.size:
-            cut_rows = self._cuts(ext, dt)
-            cut_cols = self._cuts(self.rows.to_other[ext], dt)
-        d_row = np.full(self.n, self.inf, dtype=dt)
-        d_col = np.full(self.n, self.inf, dtype=dt)
-        d_row[g] = 0
-        d_col[self.rows.to_other[g]] = 0
+            cut_rows = self._cuts(ext, dt, big)
+            cut_cols = self._cuts(self.rows.to_other[ext], dt, big)
+        d_row = np.full(self.n, unreached, dtype=dt)
+        d_col = np.full(self.n, unreached, dtype=dt)
+        d_row[g] = start
+        d_col[self.rows.to_other[g]] = start
         t = self.t64.astype(dt)
-        sel = self.rows.runid[g : g + 1]
-        seed = int(self.cols.runid[self.rows.to_other[g]])  # the goal's own column run
+        sel = np.unique(self.rows.runid[g])
+        seed_cols: IntArray | None = np.unique(self.cols.runid[self.rows.to_other[g]])
         while sel.size:
-            sel = self._pass(self.rows, self.cols, d_row, d_col, sel, t, cut_rows)
-            if seed >= 0:
-                sel = np.union1d(sel, np.array([seed], dtype=np.int64))
-                seed = -1
+            sel = self._pass(self.rows, self.cols, d_row, d_col, sel, t, cut_rows, big)
+            if seed_cols is not None:  # the seeds' own column runs
+                sel = np.union1d(sel, seed_cols)
+                seed_cols = None
             if not sel.size:
                 break
-            sel = self._pass(self.cols, self.rows, d_col, d_row, sel, t, cut_cols)
-        d_row[d_row >= self.inf] = NF1_UNREACHED
-        out[self.pad_index] = d_row
+            sel = self._pass(self.cols, self.rows, d_col, d_row, sel, t, cut_cols, big)
+        reached = d_row < unreached
+        out[self.pad_index[reached]] = d_row[reached] + low
         return out
 
-    def _cuts(self, where: IntArray, dt: type[np.integer[Any]]) -> tuple[Work, Work]:
+    def _cuts(self, where: IntArray, dt: type[np.integer[Any]], big: int) -> tuple[Work, Work]:
         """Offsets ``(N,)`` cutting the runs at the elements ``where`` of one order: the
-        inclusive count of cut elements times ``BIG`` (forward scan) and the exclusive one
+        inclusive count of cut elements times ``big`` (forward scan) and the exclusive one
         (backward scan), so a cut element is alone in its segment both ways."""
         flag: Work = np.zeros(self.n, dtype=dt)
         flag[where] = 1
         inclusive: Work = np.cumsum(flag, dtype=dt)
-        return inclusive * self.big, (inclusive - flag) * self.big
+        return inclusive * big, (inclusive - flag) * big
 
     def _pass(
         self,
@@ -213,18 +235,20 @@ class _Field:
         sel: IntArray,
         t: Work,
         cut: tuple[Work, Work] | None,
+        big: int,
     ) -> IntArray:
         """Scan the runs ``sel (K,)`` of ``runs`` both ways as one flat batch, write the
         improvements into ``d (N,)`` (this order) and ``d_other (N,)`` (the other order);
         return the runs of ``other`` holding a changed cell. ``t (N,)``: ``0, 1, ...`` in the
-        work dtype; ``cut``: the two ``(N,)`` offsets of :meth:`_cuts`, or None."""
+        work dtype; ``cut``: the two ``(N,)`` offsets of :meth:`_cuts`, or None; ``big``:
+        the offset between runs (above every value of ``d`` plus a run's length)."""
         lengths = runs.lengths[sel]
         first = np.cumsum(lengths) - lengths  # where each selected run starts in the batch
         total = int(first[-1] + lengths[-1])
         idx = np.add(
             self.t64[:total], np.repeat(runs.starts[sel] - first, lengths), out=self.idx[:total]
         )
-        rank_big = np.arange(sel.size, dtype=np.int64) * self.big
+        rank_big = np.arange(sel.size, dtype=np.int64) * big
         off = t[:total] + np.repeat((runs.pos0[sel] - first + rank_big).astype(d.dtype), lengths)
         x = d[idx]
         if cut is None:
@@ -572,10 +596,15 @@ class Planner:
         (start_cell, start_link), (goal_cell, goal_link) = attached
 
         goal_flat = (goal_cell // w2 - 1) * self.shape[1] + goal_cell % w2 - 1
+        cells: IntArray | None = None
         if stamped is None:
             nf = self._goal_field(goal_flat)
         else:
-            nf = self._field.fill(goal_flat, stamped)
+            nf = self._detour_field(goal_flat, goal_cell, start_t, discs, pad)
+            if nf[start_cell] < NF1_UNREACHED:
+                cells = _descend(memoryview(nf.data), start_cell, goal_cell, w2)
+                if cells is None:  # the stage's field led back into the window: fill it all
+                    nf = self._field.fill(goal_flat, stamped)
         if nf[start_cell] >= NF1_UNREACHED:
             # the lion's size is told for the stage alone: round other lions (a detour,
             # planned in a frame) it is not worth a second fill
@@ -585,7 +614,8 @@ class Planner:
                 why += f" (with {discs.shape[0]} temporary obstacle(s))"
             return Plan(goal_t, None, why)
         view = memoryview(nf.data)
-        cells = _descend(view, start_cell, goal_cell, w2)
+        if cells is None:
+            cells = _descend(view, start_cell, goal_cell, w2)
         if cells is None:  # not with an exact NF1: the textbook search then
             cells = _best_first(view, start_cell, goal_cell, w2)
         if cells is None:
@@ -597,6 +627,51 @@ class Planner:
         x0, z0 = self.origin
         path = tuple((float(x0 + u * self.cell), float(z0 + v * self.cell)) for u, v in pts_uv)
         return Plan(goal_t, (start_t, *path[1:-1], goal_t), None)
+
+    def _detour_field(
+        self,
+        goal_flat: int,
+        goal_cell: int,
+        start: tuple[float, float],
+        discs: Array,
+        pad: BoolArray,
+    ) -> NDArray[np.int32]:
+        """A navigation function ``((H + 2) * (W + 2),)`` towards ``goal_flat`` round the
+        ``discs (K, 3)`` (``pad``: the padded grid with them stamped in), filled only in a
+        window round them and ``start`` (``DETOUR_ROOM`` beyond): the stage's own field
+        outside it and on the window's edge, and inside it the fill seeded from the edge (and
+        the goal, if inside) with those values. Every disc is inside the window, so a start
+        it leaves unreached is walled off; where it is reached, the field falls to the goal
+        from every cell but where the stage's field from the window's edge turns back into
+        it (then ``plan`` fills the whole grid)."""
+        h, w = self.shape
+        w2 = w + 2
+        stage_field = self._goal_field(goal_flat)
+        grow = discs[:, 2:3] * np.array([[-1.0, -1.0, 1.0, 1.0]])
+        boxes = np.concatenate([discs[:, :2], discs[:, :2]], axis=1) + grow  # (K, 4)
+        x0 = min(float(boxes[:, 0].min()), start[0])
+        z0 = min(float(boxes[:, 1].min()), start[1])
+        x1 = max(float(boxes[:, 2].max()), start[0])
+        z1 = max(float(boxes[:, 3].max()), start[1])
+        r0, r1, c0, c1 = self._window((x0, z0, x1, z1), self.margin + DETOUR_ROOM)
+        inside = pad.reshape(h + 2, w2)[r0 + 1 : r1 + 1, c0 + 1 : c1 + 1]
+        values = stage_field.reshape(h + 2, w2)[r0 + 1 : r1 + 1, c0 + 1 : c1 + 1]
+        hw, ww = r1 - r0, c1 - c0
+        edge = np.zeros((hw, ww), dtype=np.bool_)  # the window's sides inside the grid
+        edge[0, :] |= r0 > 0
+        edge[-1, :] |= r1 < h
+        edge[:, 0] |= c0 > 0
+        edge[:, -1] |= c1 < w
+        goal_row, goal_col = goal_cell // w2 - 1 - r0, goal_cell % w2 - 1 - c0
+        if 0 <= goal_row < hw and 0 <= goal_col < ww:
+            edge[goal_row, goal_col] = True
+        seeds = np.flatnonzero(edge & ~inside & (values < NF1_UNREACHED))
+        local = _Field(inside.copy()).fill_from(seeds, values.ravel()[seeds].astype(np.int64))
+        out = stage_field.copy()
+        out.reshape(h + 2, w2)[r0 + 1 : r1 + 1, c0 + 1 : c1 + 1] = local.reshape(hw + 2, ww + 2)[
+            1:-1, 1:-1
+        ]
+        return out
 
     def _cannot_fit(self, start: tuple[float, float], goal: tuple[float, float]) -> str | None:
         """Why there is no path when one for the ``narrow`` circle exists (the reason of a

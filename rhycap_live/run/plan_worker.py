@@ -1,6 +1,7 @@
 """Plans ahead made in a second process: the wall-clock loop's ``PlanService``.
 
-A plan is a pure function of the stage, its start and its goal (``core.planner``), and the
+A plan is a pure function of the stage, its start, its goal and the discs it plans round
+(``core.planner``: a goal's plan, or a stuck lion's detour round the others), and the
 planner's loops run in Python, so in the show's own process a plan holds the interpreter
 for milliseconds. The worker is a second process with its own planner of the same stage:
 the loop asks it for the plans the director wants ahead (``Director.work_ahead``), it
@@ -37,8 +38,8 @@ def _serve(conn: Connection) -> None:
             return
         if key is None:
             return
-        _, start, goal = key
-        conn.send((key, planner.plan(start, goal)))
+        _, start, goal, discs = key
+        conn.send((key, planner.plan(start, goal, discs)))
 
 
 class PlanWorker:

@@ -205,7 +205,7 @@ class Service:
     def answers(self) -> list[tuple[PlanKey, PlanLike]]:
         if self.silent:
             return []
-        out = [(k, self.planner.plan(k[1], k[2])) for k in self.asked]
+        out = [(k, self.planner.plan(*k[1:])) for k in self.asked]
         self.answered += len(out)
         self.asked = []
         return out
@@ -213,9 +213,11 @@ class Service:
 
 @pytest.mark.parametrize("silent", [False, True])
 def test_plans_from_a_service_change_nothing_and_a_silent_one_neither(silent: bool) -> None:
-    """The goal keys' plans asked of a service and kept when it answers: the frames are
-    those made without one; an instant whose goals wait for their plans is not started
-    ahead, and when no plan comes its frame plans them (the same frames still)."""
+    """The goal keys' plans, and the replans wanted at the steps' starts (a step that
+    strays, a lion stuck behind another), asked of a service and kept when it answers: the
+    frames are those made without one; an instant whose goals or steps wait for their plans
+    is not started ahead, and when no plan comes its frame plans them (the same frames
+    still)."""
     plain = run(troupe(), 600, "none")
     worked = troupe()
     nav = worked.navigator
@@ -228,7 +230,9 @@ def test_plans_from_a_service_change_nothing_and_a_silent_one_neither(silent: bo
         worked.work_ahead(parts(None), service)
     assert_same(frames, plain)
     assert nav.ahead_used == (0 if silent else 8)  # every goal key's, when answered
-    assert service.answered == (0 if silent else 8)
+    # and replans wanted at steps' starts (one made ahead may be taken by a fork dropped)
+    assert service.answered >= (0 if silent else 8 + nav.wanted_ahead)
+    assert (nav.wanted_ahead == 0) if silent else (nav.wanted_ahead >= 1)
     assert worked.taken_ahead >= 6
 
 

@@ -28,9 +28,13 @@ def test_the_worker_plans_what_this_process_plans_bit_for_bit() -> None:
     stage = troupe_stage(4, width=10.0, depth=14.0, discs=3, capacity=4, goal_keys=(4.0,))
     planner = Planner(stage, R)
     keys: list[PlanKey] = [
-        (lion, spec.start[:2], spec.goal) for lion, spec in enumerate(stage.lions) if spec.goal
+        (lion, spec.start[:2], spec.goal, ()) for lion, spec in enumerate(stage.lions) if spec.goal
     ]
-    keys.append((9, (0.0, 0.0), (99.0, 99.0)))  # off the stage: a plan with a reason
+    # a detour: the first lion planned round the other lions' starts
+    first = keys[0]
+    others = tuple((s.start[0], s.start[1], 0.15) for s in stage.lions[1:])
+    keys.append((first[0], first[1], first[2], others))
+    keys.append((9, (0.0, 0.0), (99.0, 99.0), ()))  # off the stage: a plan with a reason
     worker = PlanWorker(planner, [spec.goal for spec in stage.lions if spec.goal])
     try:
         assert worker.wait_ready(60.0)
@@ -43,9 +47,9 @@ def test_the_worker_plans_what_this_process_plans_bit_for_bit() -> None:
         worker.close()
     assert worker.failed is None
     assert set(got) == set(keys)
-    for lion, start, goal in keys:
-        here = planner.plan(start, goal)
-        there = got[(lion, start, goal)]
+    for key in keys:
+        here = planner.plan(*key[1:])
+        there = got[key]
         assert (there.path, there.reason) == (here.path, here.reason)
     assert got[keys[-1]].path is None and "off the stage" in str(got[keys[-1]].reason)
 
@@ -57,7 +61,7 @@ def test_a_worker_that_dies_is_reported_and_asks_go_nowhere() -> None:
     worker._worker.process.kill()
     worker._worker.process.wait()
     for _ in range(50):
-        worker.ask([(0, (0.0, 0.0), (1.0, 1.0))])
+        worker.ask([(0, (0.0, 0.0), (1.0, 1.0), ())])
         worker.answers()
         if worker.failed is not None:
             break
@@ -79,7 +83,7 @@ def test_ctrl_c_in_the_shows_terminal_leaves_the_worker_to_the_show() -> None:
         assert worker.wait_ready(60.0)
         assert worker._worker.process is not None
         worker._worker.process.send_signal(signal.SIGINT)
-        key: PlanKey = (0, spec.start[:2], spec.goal)
+        key: PlanKey = (0, spec.start[:2], spec.goal, ())
         worker.ask([key])
         assert [k for k, _ in collect(worker, 1)] == [key]
     finally:

@@ -5,6 +5,7 @@ and Following")."""
 from __future__ import annotations
 
 import itertools
+from typing import Any
 
 import numpy as np
 import pytest
@@ -12,7 +13,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.sparse.csgraph import shortest_path
 
-from rhycap_live.core.planner import NF1_UNREACHED, Plan, Planner
+from rhycap_live.core.planner import NF1_UNREACHED, Plan, Planner, _Field
 from rhycap_live.core.stage import Box, Circle, Polygon, Stage, obstacle_distance
 
 U = NF1_UNREACHED
@@ -417,6 +418,116 @@ def test_another_lion_in_a_door_sends_the_path_through_the_other(smoothing: str)
     assert any(x > 6.0 for x, _ in around.path)
     assert min_clearance(stage, around.path, lion) >= 0.3
     assert planner.plan(start, goal) == direct  # the lion was for that plan only
+
+
+def path_length(path: tuple[tuple[float, float], ...]) -> float:
+    return float(np.sum(np.hypot(*np.diff(np.asarray(path), axis=0).T)))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_fill_from_several_seeds_is_the_least_over_the_seeds(seed: int) -> None:
+    """The window of a detour is filled from its edge, each cell of the edge starting at
+    the stage field's value there: the least of ``value + steps`` over the seeds."""
+    rng = np.random.default_rng(seed)
+    h, w = 40, 50
+    blocked = rng.random((h, w)) < 0.2
+    free = np.argwhere(~blocked)
+    picks = free[rng.choice(len(free), 5, replace=False)]
+    seeds = picks[:, 0] * w + picks[:, 1]
+    values = rng.integers(0, 60, 5)
+    blocked_seed = np.argwhere(blocked)[0]  # a blocked seed is left out
+    seeds = np.append(seeds, blocked_seed[0] * w + blocked_seed[1])
+    values = np.append(values, 0)
+    got = _Field(blocked).fill_from(seeds, values).reshape(h + 2, w + 2)[1:-1, 1:-1]
+    want = np.full((h, w), U, dtype=np.int64)
+    for (row, col), v in zip(picks, values[:5], strict=True):
+        d = bfs(blocked, (int(row), int(col)))
+        want = np.minimum(want, np.where(d < U, d + v, U))
+    assert np.array_equal(got, want)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_a_detour_filled_in_a_window_plans_what_the_whole_grid_plans(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A plan round discs (other lions) fills the field only in a window round them and
+    the start, seeded from the stage's own field at its edge, and fills the whole grid only
+    where the stage's field from that edge turns back into the window. Against a plan with
+    the whole grid filled: the same verdict (walled off or not) and the same path, clear of
+    the stage and the discs."""
+    import rhycap_live.core.planner as planner_module
+
+    stage = random_stage(seed, size=8.0, cell=0.1, k=8)
+    planner = Planner(stage, 0.3)
+    rng = np.random.default_rng(seed)
+    fills = {"window": 0, "whole": 0}
+    real_fill = planner_module._Field.fill
+
+    def counted(field: object, *args: object, **kwargs: object) -> object:
+        fills["whole"] += 1
+        return real_fill(field, *args, **kwargs)  # type: ignore[arg-type]
+
+    cases = 0
+    while cases < 6:
+        a, b = rng.uniform(0.4, 7.6, (2, 2))
+        if not planner.free(np.array([a, b])).all():
+            continue
+        cases += 1
+        start, goal = (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))
+        ahead = (b - a) / max(1e-9, float(np.hypot(*(b - a))))
+        centre = a + ahead * rng.uniform(0.3, 1.5)
+        k = int(rng.integers(1, 6))
+        discs = tuple((float(x), float(z), 0.3) for x, z in centre + rng.normal(0, 0.8, (k, 2)))
+        planner.prefetch(goal)
+        with monkeypatch.context() as m:
+            m.setattr(planner_module._Field, "fill", counted)
+            before = fills["whole"]
+            got = planner.plan(start, goal, discs)
+            fills["window"] += fills["whole"] == before
+        with monkeypatch.context() as m:
+            m.setattr(
+                Planner,
+                "_detour_field",
+                lambda self, goal_flat, _cell, _start, d, _pad: self._field.fill(
+                    goal_flat, self._stamp(d)[1]
+                ),
+            )
+            whole = planner.plan(start, goal, discs)
+        assert (got.path is None) == (whole.path is None), (got.reason, whole.reason)
+        if got.path is None:
+            assert got.reason == whole.reason
+            continue
+        assert whole.path is not None
+        assert min_clearance(stage, got.path, discs) >= 0.3 - 1e-9
+        assert path_length(got.path) <= path_length(whole.path) + 1e-9
+    assert fills["window"] >= 1
+
+
+def test_a_detour_through_the_far_door_fills_the_whole_grid(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The door beside the start is taken by a lion: the window round it is left by its
+    edge towards the far door, from where the stage's own field turns back through the
+    near door; so the plan fills the whole grid, and goes through the far door."""
+    import rhycap_live.core.planner as planner_module
+
+    planner = Planner(two_doors(), 0.3)
+    start, goal = (2.0, 1.0), (2.0, 5.0)
+    planner.prefetch(goal)
+    whole: list[int] = []
+    real_fill = planner_module._Field.fill
+
+    def counted(field: planner_module._Field, *args: Any) -> NDArray[np.int32]:
+        whole.append(1)
+        return real_fill(field, *args)
+
+    monkeypatch.setattr(planner_module._Field, "fill", counted)
+    around = planner.plan(start, goal, extra=((2.0, 3.0, 0.4),))
+    assert around.path is not None and any(x > 6.0 for x, _ in around.path)
+    assert whole == [1]
+    near = planner.plan(start, goal, extra=((2.0, 1.8, 0.2),))
+    assert near.path is not None and all(x < 3.0 for x, _ in near.path)
+    assert whole == [1]  # round a lion short of the near door: the window's field did
 
 
 def test_lions_in_both_doors_wall_the_goal_off() -> None:

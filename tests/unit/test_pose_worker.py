@@ -85,6 +85,13 @@ def test_a_worker_that_never_gets_a_cpu_never_blocks_the_show() -> None:
         out = frames(director, 60, wait=0.001)
         assert worker.skipped >= 60 - PoseWorker.MAX_PENDING - 1
         worker._worker.process.send_signal(signal.SIGCONT)
+        # at idle priority it runs once a CPU is free: on a busy machine that can take a
+        # while, and every frame meanwhile skips its ask; so wait (at most 60 s) until it
+        # has answered what it was asked
+        deadline = time.monotonic() + 60.0
+        while worker._pending and time.monotonic() < deadline:
+            worker._drain()
+            time.sleep(0.01)
         rest = frames(director, 90, first=60)
     finally:
         worker._worker.process.send_signal(signal.SIGCONT)
