@@ -288,6 +288,16 @@ class PoseSolver:
         roll[carriers, :2, 0] = 1.0
         return roll.reshape(-1, 3)
 
+    @staticmethod
+    def _ease_end(carriers: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        """``(4 M,)`` the limbs whose end's turn is a wish (eased into its cone, not
+        flagged): the feet, and a follower's hands on his leader's belt (a carrier's hands
+        hold the handles' bars as they are)."""
+        ease = np.tile(_FEET, (len(carriers), 1))
+        ease[~carriers, :2] = True
+        out: NDArray[np.bool_] = ease.reshape(-1)
+        return out
+
     def _kept_height(self, lower: Array, pelvis_rot: Array) -> Array:
         """The pelvis heights ``(M,)`` of key poses ``lower (M, LOWER)`` (pelvis rotations
         ``(M, 3, 3)``), sunk where a foot would be out of reach: eased under the highest
@@ -397,10 +407,13 @@ class PoseSolver:
         hold_rot = np.where(carry, head_rot, lead_rot)
         grips = c.grips
         hands = hold_centre[:, None, :] + np.einsum("nij,nkj->nki", hold_rot, grips)
-        # A belt beyond even the bent chest's reach: the hands slide along their line to it.
+        # A belt beyond even the bent chest's reach: the hands slide along their line to it;
+        # one nearer the shoulder than the folded elbow allows (the leader's pelvis swaying
+        # back into a close follower): they press on along that line, past it.
         to_hand = hands - shoulders
         length = norm(to_hand)
         slid = soft_upper(length, REACH * self._arm_far, REACH_EASE)
+        slid = soft_lower(slid, self._arm_near / REACH, REACH_EASE)
         scale = np.where(carry[:, :, 0] | (length <= 0.0), 1.0, slid / np.maximum(length, 1e-12))
         hands = shoulders + to_hand * scale[..., None]
         # A follower's hands point the way he reaches: towards the leader, whichever way the
@@ -439,7 +452,7 @@ class PoseSolver:
             target_rot.reshape(-1, 3, 3),
             poles.reshape(-1, 3),
             soft=True,
-            ease_end=np.tile(_FEET, n),
+            ease_end=self._ease_end(c.carriers),
             end_roll=self._roll(c.carriers),
         )
         local = np.empty((n, len(off), 3, 3))

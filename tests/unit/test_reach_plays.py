@@ -3,6 +3,7 @@ exaggeration and timing; a script that really asks too much is still flagged."""
 
 from __future__ import annotations
 
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -74,3 +75,32 @@ def test_the_same_push_up_under_a_drummers_accents_is_within_reach() -> None:
     director.schedule([AccentCommand(0.125 * i, 0, JAW, 1.0, 0.25) for i in range(32)])
     for k in range(int(4.5 * 60)):
         assert not director.advance(k / 60).poses.clamped.any()
+
+
+STAGES = Path(__file__).resolve().parents[2] / "plays" / "stages"
+
+
+@pytest.mark.parametrize("stage_name", ["courtyard", "temple", "troupe"])
+def test_no_bundled_play_clamps_a_limb_on_a_bundled_stage(stage_name: str) -> None:
+    """Every bundled play on the bundled stages the lions walk (the maze walls its goal
+    off), as ``rhycap-live play --stage`` runs it, sampled at 30 fps: no limb clamped. On
+    the troupe stage a head dancer's stance swayed back into his tail dancer, whose elbow
+    folded shut and whose hand turned past its wrist (21 frames at 60 fps)."""
+    from rhycap_live.app import build_director, goal_commands
+    from rhycap_live.core.commands import beats_to_seconds, script_commands
+    from rhycap_live.formats.stage import load_stage
+
+    stage = load_stage(STAGES / f"{stage_name}.toml")
+    bad = []
+    for path in PLAY_FILES:
+        play = load_play(path)
+        settings = PlaySettings()
+        director = build_director(stage)
+        commands, total = script_commands([play], range(director.lions), settings)
+        director.schedule(commands)
+        director.schedule(goal_commands(stage, partial(beats_to_seconds, [play], settings)))
+        for k in range(int(np.ceil(total * FPS)) + 1):
+            clamped = director.advance(k / FPS).poses.clamped
+            if clamped.any():
+                bad.append(f"{path.stem} t={k / FPS:.3f}: dancers {np.flatnonzero(clamped.any(1))}")
+    assert not bad, "\n".join(bad[:20])
