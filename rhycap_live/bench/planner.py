@@ -9,7 +9,9 @@ Three measurements, all timed with :func:`time.perf_counter`:
   one corner to the opposite one (1 m in). The planner caches the NF1 of its last goal, so
   the cache is dropped before every timed call (``Planner.forget``: the bench
   reaches in on purpose); the cached query alone and the NF1 fill alone are reported too,
-  and the one-off grid build (``Planner(stage, radius)``) separately.
+  and the one-off grid build separately. Every planner here keeps the lion's room, as the
+  show's does (``app.build_director``): obstacles grown by ``Body.clearance``, the stage
+  edge by the dancer's radius (:func:`room_planner`).
 - **peers** on the *same* grown blocked grid (``Planner.blocked``): the ``pathfinding``
   package's A* (4-connected, ``DiagonalMovement.never``, like NF1; a fresh ``Grid`` per run
   because it keeps node state, its build timed with the search) and scipy's
@@ -179,12 +181,11 @@ def disc_stage(
     discs: int,
     seed: int = SEED,
     cell: float = CELL,
-    radius: float | None = None,
 ) -> Scene:
     """A ``size`` x ``size`` metre stage (``size / cell`` cells a side) with ``discs`` random
     discs, start and goal 1 m in from opposite corners. Seeds are tried from ``seed`` upwards
-    until ``Planner.plan`` finds a path."""
-    radius = adult().radius if radius is None else radius
+    until the lion's planner (:func:`room_planner`) finds a path."""
+    radius = adult().clearance
     half = 0.5 * size
     bounds = (-half, -half, half, half)
     start = (-half + CORNER_IN, -half + CORNER_IN)
@@ -194,9 +195,17 @@ def disc_stage(
         rng = np.random.default_rng(seed + attempt)
         obstacles = random_discs(rng, bounds, discs, ends, radius + CLEAR)
         stage = Stage(bounds=bounds, cell=cell, obstacles=obstacles, source=f"<random {seed}>")
-        if Planner(stage, radius).plan(start, goal).path is not None:
+        if room_planner(stage).plan(start, goal).path is not None:
             return Scene(stage, start, goal, seed + attempt, attempt + 1)
     raise RuntimeError(f"no seed in {seed}..{seed + MAX_ATTEMPTS - 1} gave a path")
+
+
+def room_planner(stage: Stage) -> Planner:
+    """A planner of ``stage`` for the lion's room, as the show plans (obstacles grown by
+    ``Body.clearance``, the edge by the dancer's radius; no narrow grid: the benchmark
+    times plans that find a path)."""
+    body = adult()
+    return Planner(stage, body.clearance, edge=body.radius)
 
 
 def _cell(planner: Planner, xz: tuple[float, float]) -> Cell:
@@ -217,12 +226,11 @@ def _path_length(path: Sequence[tuple[float, float]]) -> float:
 def bench_ours(scene: Scene, repeats: int, builds: int = 3) -> dict[str, Any]:
     """Our planner on ``scene``: the grid build (``builds`` times), then ``repeats`` timed
     full replans (NF1 cache dropped each time), cached queries and NF1 fills alone."""
-    radius = adult().radius
     clock = time.perf_counter
     build = []
     for _ in range(max(1, builds)):
         t0 = clock()
-        planner = Planner(scene.stage, radius)
+        planner = room_planner(scene.stage)
         build.append(clock() - t0)
     goal_cell = _cell(planner, scene.goal)
     start_cell = _cell(planner, scene.start)
@@ -434,8 +442,7 @@ def bench_grid(
     """Ours and the peers on one random-disc stage (see the module docstring). A peer is None
     (and ``<peer>_missing`` says why) when not installed or not asked (0 repeats)."""
     scene = disc_stage(size, discs, seed, cell)
-    radius = adult().radius
-    planner = Planner(scene.stage, radius)
+    planner = room_planner(scene.stage)
     blocked = np.array(planner.blocked)
     start, goal = _cell(planner, scene.start), _cell(planner, scene.goal)
     h, w = planner.shape
@@ -606,7 +613,7 @@ def troupe_stage(
         obstacles = random_discs(rng, bounds, discs, keep, radius + CLEAR)
         name = f"<troupe {seed + attempt}>"
         stage = Stage(bounds, cell, obstacles, tuple(specs[:lions]), source=name)
-        planner = Planner(stage, radius, edge=body.radius)
+        planner = room_planner(stage)
         if not bool(np.all(planner.free(keep))):
             continue
         if all(planner.plan(s.start[:2], s.goal).path is not None for s in specs if s.goal):
