@@ -653,7 +653,7 @@ class Navigator:
         xz = [0, 2]  # the pelvis's (x, z) columns of a lower-body key
         pelvis = keys[:, 1:, xz]
         kept = self.planner.pull_in(pelvis, start, end)
-        if kept is pelvis:
+        if kept is pelvis:  # nothing moved (``core.sway.pull_in`` returns its input then)
             return keys
         out = keys.copy()
         out[:, 1:, xz] = kept

@@ -49,7 +49,9 @@ def pull_in(
     is moved towards its nearest point of the step's line, keeping the largest share of its
     sway that keeps ``need`` (none, when the line itself is nearer: the pelvis is then on
     the line). ``clearance(points (P, 2)) -> (P,)`` is the free room at points (the stage's
-    distance to its obstacles and edge). Pure: the same keys give the same answer."""
+    distance to its obstacles and edge). Pure: the same keys give the same answer; where
+    every pelvis keeps ``need`` already, ``pelvis`` itself is returned (not a copy), so a
+    caller can tell nothing moved by identity."""
     shape = pelvis.shape
     flat = pelvis.reshape(-1, 2)
     room = clearance(flat)
