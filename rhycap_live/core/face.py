@@ -60,10 +60,18 @@ MOUTH_SHAKE = (0.25, 0.8)
 SHAKE_OPEN = 0.5
 
 
-def smoothstep(x: Array, lo: float, hi: float) -> Array:
-    """0 below ``lo``, 1 above ``hi``, the cubic smoothstep between (elementwise)."""
-    u = np.clip((x - lo) / (hi - lo), 0.0, 1.0)
+def smoothstep(x: Array, lo: Array | float, hi: Array | float) -> Array:
+    """0 below ``lo``, 1 above ``hi``, the cubic smoothstep between (elementwise; the
+    bounds broadcast against ``x``)."""
+    u = np.clip((x - lo) / (np.subtract(hi, lo)), 0.0, 1.0)
     return np.asarray(u * u * (3.0 - 2.0 * u), np.float64)
+
+
+#: The four ways the pose opens the mouth (rows of :func:`mouth_target`'s measures): the
+#: lion head raised, thrust forward, tipped up, shaken; each one's ramp and how far it opens.
+_OPENERS_LO = np.array([[MOUTH_RISE[0]], [MOUTH_THRUST[0]], [MOUTH_LOOK_UP[0]], [MOUTH_SHAKE[0]]])
+_OPENERS_HI = np.array([[MOUTH_RISE[1]], [MOUTH_THRUST[1]], [MOUTH_LOOK_UP[1]], [MOUTH_SHAKE[1]]])
+_OPENERS_GAIN = np.array([[1.0], [THRUST_OPEN], [1.0], [SHAKE_OPEN]])
 
 
 def mouth_target(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
@@ -74,18 +82,12 @@ def mouth_target(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     chest_rot = poses.world[h, INDEX["chest"]]
     chest = poses.positions[h, INDEX["chest"]]
     rel = np.einsum("lji,lj->li", chest_rot, poses.held_at[h] - chest)
-    # the head's axes in the chest frame
-    axes = np.einsum("lji,ljk->lik", chest_rot, poses.held_rot[h])
-    pitch = np.arctan2(axes[:, 1, 2], np.hypot(axes[:, 0, 2], axes[:, 2, 2]))
-    roll = np.arctan2(axes[:, 0, 1], axes[:, 1, 1])
-    opened = np.stack(
-        [
-            smoothstep(rel[:, 1], *MOUTH_RISE),
-            THRUST_OPEN * smoothstep(rel[:, 2], *MOUTH_THRUST),
-            smoothstep(pitch, *MOUTH_LOOK_UP),
-            SHAKE_OPEN * smoothstep(np.abs(roll), *MOUTH_SHAKE),
-        ]
-    )
+    # the head's y and z axes in the chest frame (L, 3, 2)
+    axes = np.einsum("lji,ljk->lik", chest_rot, poses.held_rot[h][:, :, 1:])
+    pitch = np.arctan2(axes[:, 1, 1], np.hypot(axes[:, 0, 1], axes[:, 2, 1]))
+    roll = np.arctan2(axes[:, 0, 0], axes[:, 1, 0])
+    measures = np.stack([rel[:, 1], rel[:, 2], pitch, np.abs(roll)])  # (4, L)
+    opened = _OPENERS_GAIN * smoothstep(measures, _OPENERS_LO, _OPENERS_HI)
     return np.asarray(np.clip(opened.max(axis=0), 0.0, 1.0), np.float64)
 
 
