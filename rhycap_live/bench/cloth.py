@@ -29,7 +29,7 @@ from ..scene.cloth_fold import Folds, folds
 from ..scene.costume import SkinnedMesh, costume_joint_matrices, costume_model, sheet, skin
 from ..scene.dancer import surface_samples
 from ..scene.palette import PALETTES
-from ..scene.poke_through import body_points, poke_through
+from ..scene.poke_through import body_points, hidden_by_head, poke_through
 from .engine import plays_dir
 
 #: The issue's bound on how far a dancer may poke through the cloth, metres.
@@ -80,7 +80,9 @@ class ClothMeter:
         heads = np.arange(0, poses.root.shape[0], 2)
         pos, nrm = skin(self.model, costume_joint_matrices(poses, heads))
         points, owner = body_points(poses, heads, self.samples)
-        poke = poke_through(sheet(pos), sheet(nrm), points, owner)
+        joints = np.stack([poses.positions[heads], poses.positions[heads + 1]], axis=1)
+        hidden = hidden_by_head(poses, heads, points)
+        poke = poke_through(sheet(pos), sheet(nrm), points, owner, joints, hidden)
         fold: Folds = folds(self.bind, sheet(pos), sheet(nrm))
         r = self.result
         r.frames += 1

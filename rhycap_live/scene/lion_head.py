@@ -165,6 +165,15 @@ def _direction(target: Array) -> Array:
     return _unit(q)
 
 
+def inside_shell(points: Array) -> NDArray[np.bool_]:
+    """``(...)`` whether each head-frame point of ``points (..., 3)`` is inside the head's
+    shell (hidden by it: the dancer's head and hands under the lion head)."""
+    q = (np.asarray(points, np.float64) - SHELL_CENTRE) / SHELL_RADII
+    r = np.linalg.norm(q, axis=-1)
+    d = q / np.maximum(r, 1e-12)[..., None]
+    return np.asarray(r < _radius(d), np.bool_)
+
+
 def on_shell(target: Array) -> tuple[Array, Array]:
     """Where the ray from the shell's centre through ``target (..., 3)`` meets the shell:
     ``(points, outward unit normals)``, both ``(..., 3)``, head frame."""

@@ -13,6 +13,14 @@ point ``p`` take the nearest point ``c`` of the sheet:
 - else ``p`` pokes through by ``|p - c|`` if it is on the cloth's outer side (``p - c``
   against the sheet's skinned normal interpolated at ``c``), and is inside otherwise.
 
+Where the sheet folds, the nearest point's side misreads: a turned-back layer faces the
+body, so a shoe under the skirt next to a fold hanging low, or a head under a fold by the
+rim, seemed through by tens of centimetres. So, given the dancers' joints, a point out by
+the nearest point counts only if its body reaches it through the cloth: the path from the
+dancer's pelvis down his bones to the point crosses the sheet an odd number of times
+(``through_cloth``); and a point inside the lion head's shell is hidden by the head and
+does not count (``hidden_by_head``).
+
 A lion's **depth** is the largest such poke of any point of either dancer (0 when none
 pokes out). The samples are at most 3 cm apart along a tube and 30 degrees round it, so
 the measure can miss the true deepest point by a few millimetres (a ring's chord sags
@@ -30,9 +38,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.body import PARENTS
 from ..core.pose_solver import PoseBatch
 from .costume import COLUMNS, ROWS, boundary
 from .dancer import SEGMENT_JOINTS, SEGMENTS
+from .lion_head import head_matrices, inside_shell
+from .mesh import grid_indices
 
 Array = NDArray[np.float64]
 
@@ -100,6 +111,15 @@ def body_points(
         out.append(np.einsum("lpij,pj->lpi", rot, local) + poses.positions[row][:, joints])
     owner = np.concatenate([segment, len(SEGMENTS) + segment]).astype(np.float64)
     return np.concatenate(out, axis=1), owner
+
+
+def hidden_by_head(poses: PoseBatch, heads: NDArray[np.int_], points: Array) -> NDArray[np.bool_]:
+    """``(L, P)`` which of the body ``points (L, P, 3)`` (world) of the lions whose head
+    dancers are ``heads (L,)`` are inside the lion head's shell (``lion_head.inside_shell``):
+    hidden by the head, not through the cloth."""
+    m = head_matrices(poses, np.asarray(heads, dtype=np.int_))  # (L, 4, 4)
+    local = np.einsum("lji,lpj->lpi", m[:, :3, :3], points - m[:, None, :3, 3])
+    return inside_shell(local)
 
 
 def _closest_on_triangles(p: Array, a: Array, b: Array, c: Array) -> Array:
@@ -193,6 +213,89 @@ def signed_depths(sheet: Array, normals: Array, points: Array) -> tuple[Array, A
     return np.where(edge, -np.inf, depth), row, col
 
 
+def crossings(flat: Array, start: Array, end: Array) -> NDArray[np.int_]:
+    """``(N,)`` how many times each segment from ``start`` to ``end`` (``(N, 3)`` each)
+    crosses the sheet ``flat (ROWS * COLUMNS, 3)`` (its triangles as ``mesh.surface``
+    winds them; Moeller-Trumbore, the segment's own length)."""
+    tri = _sheet_triangles()
+    a = flat[tri[:, 0]]
+    e1, e2 = flat[tri[:, 1]] - a, flat[tri[:, 2]] - a  # (T, 3)
+    d = (end - start)[:, None, :]  # (N, 1, 3)
+    h = np.cross(d, e2[None])  # (N, T, 3)
+    det = np.sum(h * e1[None], -1)
+    ok = np.abs(det) > 1e-14
+    inv = 1.0 / np.where(ok, det, 1.0)
+    q = start[:, None, :] - a[None]
+    u = np.sum(q * h, -1) * inv
+    r = np.cross(q, e1[None])
+    v = np.sum(r * d, -1) * inv
+    t = np.sum(r * e2[None], -1) * inv
+    hit = ok & (u >= 0.0) & (v >= 0.0) & (u + v < 1.0) & (t >= 0.0) & (t < 1.0)
+    return np.asarray(hit.sum(axis=1), np.int_)
+
+
+def through_cloth(
+    sheet: Array, points: Array, owner: Array, joints: Array, candidates: NDArray[np.bool_]
+) -> NDArray[np.bool_]:
+    """``(L, P)`` which of the body ``points (L, P, 3)`` (of ``owner (P,)``, as
+    :func:`body_points` gives them) are on the far side of the cloth ``sheet (L, ROWS,
+    COLUMNS, 3)`` from their dancer's pelvis along his body: the path from the pelvis down
+    the bones (``joints (L, 2, J, 3)``, world, the head dancer then the tail dancer) to the
+    point's joint and on to the point crosses the sheet an odd number of times (the pelvis
+    itself taken as inside where an odd number of layers is above it). A shin under the
+    hem, a hand under the head's rim or a foot beside a fold hanging low crosses it an even
+    number of times: not through. Only ``candidates (L, P)`` are tested (the rest are
+    False)."""
+    lions = sheet.shape[0]
+    flat = sheet.reshape(lions, -1, 3)
+    out = np.zeros(points.shape[:2], np.bool_)
+    dancer = owner.astype(np.int_) // len(SEGMENTS)
+    joint = SEGMENT_JOINTS[owner.astype(np.int_) % len(SEGMENTS)]
+    parents = np.array(PARENTS)  # each joint's parent comes before it
+    root = parents < 0
+    bones = np.flatnonzero(~root)
+    for k in range(lions):
+        test = np.flatnonzero(candidates[k])
+        if not len(test):
+            continue
+        # per dancer and joint: crossings from his pelvis out to it (odd: outside)
+        parity = np.zeros((2, len(PARENTS)), np.int_)
+        for d in range(2):
+            at = joints[k, d]
+            parity[d, root] = 1 - layers_above(at[root], flat[k]) % 2
+            hits = crossings(flat[k], at[parents[bones]], at[bones])
+            for j, n in zip(bones, hits, strict=True):
+                parity[d, j] = parity[d, parents[j]] + n
+        start = joints[k, dancer[test], joint[test]]
+        last = crossings(flat[k], start, points[k, test])
+        out[k, test] = (parity[dancer[test], joint[test]] + last) % 2 == 1
+    return out
+
+
+def layers_above(points: Array, flat: Array) -> NDArray[np.int_]:
+    """``(N,)`` how many times the vertical ray up from each of ``points (N, 3)`` crosses
+    the sheet ``flat (ROWS * COLUMNS, 3)`` (its triangles as ``mesh.surface`` winds them):
+    odd under the cloth (one layer, or three where it folds), even outside it."""
+    tri = _sheet_triangles()
+    a, b, c = flat[tri[:, 0]], flat[tri[:, 1]], flat[tri[:, 2]]  # (T, 3) each
+    # barycentric coordinates of the points in each triangle seen from above (x, z)
+    e1, e2 = (b - a)[:, [0, 2]], (c - a)[:, [0, 2]]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    ok = np.abs(det) > 1e-14
+    inv = 1.0 / np.where(ok, det, 1.0)
+    q = points[:, None, [0, 2]] - a[None, :, [0, 2]]  # (N, T, 2)
+    v = (q[..., 0] * e2[:, 1] - q[..., 1] * e2[:, 0]) * inv
+    w = (e1[:, 0] * q[..., 1] - e1[:, 1] * q[..., 0]) * inv
+    inside = ok & (v >= 0.0) & (w >= 0.0) & (v + w < 1.0)
+    height = a[:, 1] + v * (b - a)[:, 1] + w * (c - a)[:, 1]
+    return np.asarray(np.sum(inside & (height > points[:, None, 1]), axis=1), np.int_)
+
+
+@functools.cache
+def _sheet_triangles() -> NDArray[np.int_]:
+    return grid_indices(ROWS, COLUMNS, wrap=False).astype(np.int_)
+
+
 def _to_border(points: Array, flat: Array) -> Array:
     """``(L, P)`` distance from ``points (L, P, 3)`` to the border of their lion's sheet
     ``flat (L, ROWS * COLUMNS, 3)``, metres."""
@@ -204,15 +307,33 @@ def _to_border(points: Array, flat: Array) -> Array:
     return np.asarray(np.linalg.norm(ap - t[..., None] * ab, axis=-1).min(axis=2), np.float64)
 
 
-def poke_through(sheet: Array, normals: Array, points: Array, owner: Array) -> PokeThrough:
+def poke_through(
+    sheet: Array,
+    normals: Array,
+    points: Array,
+    owner: Array,
+    joints: Array | None = None,
+    hidden: NDArray[np.bool_] | None = None,
+) -> PokeThrough:
     """The deepest poke of each lion's body ``points (L, P, 3)`` (of ``owner (P,)``, as
     :func:`body_points` gives them) through its ``sheet`` and ``normals`` (``(L, ROWS,
-    COLUMNS, 3)``, as :func:`rhycap_live.scene.costume.sheet` gives them)."""
+    COLUMNS, 3)``, as :func:`rhycap_live.scene.costume.sheet` gives them).
+
+    With the dancers' ``joints (L, 2, J, 3)`` a point outside the nearest cloth counts only
+    if its body reaches it through the cloth (:func:`through_cloth`): where the sheet folds,
+    a turned-back layer faces the body, and the side of the nearest point alone reads a
+    point under it (a shoe under the skirt beside a fold) as through. Points where
+    ``hidden (L, P)`` (:func:`hidden_by_head`) do not count at all."""
     parts = [
         signed_depths(sheet[k : k + CHUNK], normals[k : k + CHUNK], points[k : k + CHUNK])
         for k in range(0, len(sheet), CHUNK)
     ]
     depth, row, col = (np.concatenate([part[i] for part in parts]) for i in range(3))
+    if hidden is not None:
+        depth = np.where(hidden, -np.inf, depth)
+    if joints is not None:
+        out = through_cloth(sheet, points, owner, joints, depth > 0.0)
+        depth = np.where(out, depth, np.minimum(depth, 0.0))
     worst = np.argmax(depth, axis=1)
     take = functools.partial(np.take_along_axis, indices=worst[:, None], axis=1)
     who = owner[worst].astype(np.int_)

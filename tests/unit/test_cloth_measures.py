@@ -9,7 +9,7 @@ import pytest
 from numpy.typing import NDArray
 
 from rhycap_live.bench.cloth import LIMIT, ClothMeter, measure_play, plays_dir, sharp_turn
-from rhycap_live.core.body import adult
+from rhycap_live.core.body import PARENTS, adult
 from rhycap_live.core.director import Director, default_starts
 from rhycap_live.scene.cloth_fold import folds
 from rhycap_live.scene.costume import (
@@ -22,7 +22,14 @@ from rhycap_live.scene.costume import (
 )
 from rhycap_live.scene.dancer import SEGMENTS, surface_samples
 from rhycap_live.scene.palette import PALETTES
-from rhycap_live.scene.poke_through import body_points, poke_through, signed_depths
+from rhycap_live.scene.poke_through import (
+    body_points,
+    crossings,
+    hidden_by_head,
+    layers_above,
+    poke_through,
+    signed_depths,
+)
 
 Array = NDArray[np.float64]
 
@@ -112,3 +119,68 @@ def test_no_folds_on_a_sharp_turn() -> None:
         pos, nrm = skin(meter.model, costume_joint_matrices(poses, np.array([0])))
         worst = max(worst, int(folds(meter.bind, sheet(pos), sheet(nrm)).count[0]))
     assert worst == 0
+
+
+def _pleated_sheet() -> tuple[Array, Array]:
+    """The flat sheet with a pleat hanging down into the body between rows 12 and 17: rows
+    13 to 15 go 30 cm straight down, rows 16 and 17 come back up (a fold, its walls' skinned
+    normals facing along the rows), as the cloth folds when skinning squashes it."""
+    grid, normals = _flat_sheet()
+    z0 = grid[0, 12, 0, 2]
+    for k, drop in zip(range(13, 18), (0.1, 0.2, 0.3, 0.2, 0.1), strict=True):
+        grid[0, k, :, 1] = 1.0 - drop
+        grid[0, k, :, 2] = z0 + (0.01 if k > 15 else 0.0) + (0.01 if k == 15 else 0.0)
+    grid[0, 18:, :, 2] -= 5 * 0.05 - 0.02
+    normals[0, 13:15] = [0.0, 0.0, -1.0]
+    normals[0, 15] = [0.0, -1.0, 0.0]
+    normals[0, 16:18] = [0.0, 0.0, 1.0]
+    return grid, normals
+
+
+def test_a_fold_facing_the_body_does_not_read_as_through() -> None:
+    """Under the cloth, beside a pleat hanging into the body: the nearest cloth is the
+    pleat's wall, whose outside faces the point, so by the nearest point alone it is 2 cm
+    out; along the body from the pelvis under the sheet it crosses no cloth, so it is in.
+    A point 2 cm above the sheet is through either way."""
+    grid, normals = _pleated_sheet()
+    x = 0.5 * 0.05 * (COLUMNS - 1) + 0.013
+    z0 = grid[0, 12, 0, 2]
+    beside = np.array([x, 0.8, z0 - 0.02])
+    above = np.array([x, 1.02, 0.2])
+    points = np.stack([beside, above])[None]
+    # both points on the head dancer's torso; every joint on the pelvis, under the sheet
+    torso = [s.name for s in SEGMENTS].index("torso")
+    owner = np.array([torso, torso], np.float64)
+    joints = np.broadcast_to([x + 0.013, 0.3, 0.52], (1, 2, len(PARENTS), 3)).copy()
+    depth, _, _ = signed_depths(grid, normals, points)
+    assert depth[0, 0] == pytest.approx(0.02, abs=1e-6)  # the misreading
+    np.testing.assert_allclose(poke_through(grid, normals, points[:, :1], owner[:1]).depth, 0.02)
+    inside = poke_through(grid, normals, points[:, :1], owner[:1], joints)
+    np.testing.assert_array_equal(inside.depth, 0.0)
+    np.testing.assert_allclose(poke_through(grid, normals, points, owner, joints).depth, 0.02)
+
+
+def test_crossings_count_every_layer() -> None:
+    grid, _ = _pleated_sheet()
+    flat = grid[0].reshape(-1, 3)
+    x = 0.5 * 0.05 * (COLUMNS - 1) + 0.013
+    z0 = grid[0, 12, 0, 2]
+    start = np.array([[x, 0.5, 0.22], [x, 0.5, 0.22], [x, 0.8, z0 - 0.1], [-0.3, 0.5, 0.22]])
+    end = np.array([[x, 1.5, 0.22], [x, 0.9, 0.22], [x, 0.8, z0 + 0.1], [-0.3, 1.5, 0.22]])
+    # up through the sheet; short of it; across the pleat's two walls; beside the sheet
+    np.testing.assert_array_equal(crossings(flat, start, end), [1, 0, 2, 0])
+    np.testing.assert_array_equal(layers_above(start, flat), [1, 1, 1, 0])
+
+
+def test_the_head_dancers_head_is_hidden_by_the_lion_head() -> None:
+    """At rest the head dancer's head is inside the lion head's shell (what a fold by the
+    rim seems to push out through the cloth there is hidden by the head); the tail
+    dancer's is not."""
+    poses = Director(default_starts(1)).advance(0.0).poses
+    points, owner = body_points(poses, np.array([0]), surface_samples(adult()))
+    hidden = hidden_by_head(poses, np.array([0]), points)[0]
+    head = [s.name for s in SEGMENTS].index("head")
+    assert hidden[owner == head].all()
+    assert not hidden[owner == len(SEGMENTS) + head].any()
+    torso = [s.name for s in SEGMENTS].index("torso")
+    assert not hidden[owner == torso].any()
