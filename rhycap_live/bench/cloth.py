@@ -10,6 +10,7 @@ time), and the folded triangles' worst count.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -28,9 +29,11 @@ from ..formats.smf import load_midi
 from ..scene.cloth_fold import Folds, folds
 from ..scene.costume import SkinnedMesh, costume_joint_matrices, costume_model, sheet, skin
 from ..scene.dancer import surface_samples
+from ..scene.lion_model import lion_bones
 from ..scene.palette import PALETTES
 from ..scene.poke_through import body_points, hidden_by_head, poke_through
 from .engine import plays_dir
+from .report import spread_ms
 
 #: The issue's bound on how far a dancer may poke through the cloth, metres.
 LIMIT = 0.01
@@ -154,9 +157,36 @@ SESSION_SECONDS = 20.0
 QUICK_PLAY = "sneaking_lion.toml"
 
 
+#: The troupe whose bones are timed, and how many times (with ``--quick``).
+BONES_LIONS = 32
+BONES_CALLS, QUICK_BONES_CALLS = 300, 30
+
+
+def bones_cost(lions: int = BONES_LIONS, calls: int = BONES_CALLS) -> dict[str, Any]:
+    """What the cloth's joints cost a frame for ``lions`` lions: ``costume_joint_matrices``
+    alone and the whole ``lion_bones`` (every bone of every lion), ms per call (p50, p99,
+    max) over ``calls`` calls on a troupe at rest and under way."""
+    director = Director(default_starts(lions))
+    poses = [director.advance(k / 10.0).poses for k in range(5)]
+    heads = 2 * np.arange(lions)
+    lion_bones(poses[0], 0.0)  # warm the cached models
+    costume, bones = [], []
+    for k in range(calls):
+        p = poses[k % len(poses)]
+        t0 = time.perf_counter()
+        costume_joint_matrices(p, heads)
+        t1 = time.perf_counter()
+        lion_bones(p, 0.1 * k)
+        t2 = time.perf_counter()
+        costume.append(1e3 * (t1 - t0))
+        bones.append(1e3 * (t2 - t1))
+    return {"lions": lions, "costume_ms": spread_ms(costume), "lion_bones_ms": spread_ms(bones)}
+
+
 def bench_cloth(quick: bool = False) -> dict[str, Any]:
     """The cloth over every bundled play and the first ``SESSION_SECONDS`` of every Groove
-    session beside the checkout (``quick``: only ``QUICK_PLAY``), and a sharp turn."""
+    session beside the checkout (``quick``: only ``QUICK_PLAY``), a sharp turn, and what its
+    joints cost (:func:`bones_cost`)."""
     if quick:
         fps = QUICK_FPS
         runs = [measure_play(plays_dir() / QUICK_PLAY, fps)]
@@ -165,7 +195,8 @@ def bench_cloth(quick: bool = False) -> dict[str, Any]:
         runs = [measure_play(p, fps) for p in bundled_plays()]
         runs += [measure_session(p, fps, SESSION_SECONDS) for p in groove_sessions()]
     runs.append(measure_sharp_turn())
-    return {"fps": fps, "limit_cm": 100.0 * LIMIT, "rows": [r.row() for r in runs]}
+    cost = bones_cost(calls=QUICK_BONES_CALLS if quick else BONES_CALLS)
+    return {"fps": fps, "limit_cm": 100.0 * LIMIT, "rows": [r.row() for r in runs], "cost": cost}
 
 
 def report_lines(res: dict[str, Any]) -> list[str]:
@@ -179,6 +210,13 @@ def report_lines(res: dict[str, Any]) -> list[str]:
         lines.append(
             f"  {r['name'][:34]:34s} {r['frames']:6d}   {r['worst_cm']:8.1f}"
             f"  {r['frames_over_1cm']:5d}   {r['folded_triangles']:5d}   {r['where']}"
+        )
+    cost = res.get("cost")
+    if cost:
+        c, b = cost["costume_ms"], cost["lion_bones_ms"]
+        lines.append(
+            f"  cloth joints for {cost['lions']} lions, ms (p50 / p99): costume "
+            f"{c['p50']:.3f} / {c['p99']:.3f}, lion_bones {b['p50']:.3f} / {b['p99']:.3f}"
         )
     return lines
 

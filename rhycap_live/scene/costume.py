@@ -36,25 +36,34 @@ Array = NDArray[np.float64]
 SKULL = np.array([0.0, 0.1, 0.02])
 
 #: The influences: the lion head, then ``role.joint`` of the lion's two dancers (their
-#: pelvis and chest, and their hips, which swing the skirt a little with the thighs), then
-#: the frames of ``DERIVED_JOINTS``, which are no dancer's joint.
+#: pelvis and chest), then the frames of ``DERIVED_JOINTS``, which are no dancer's joint
+#: (the ``thigh`` frames move the skirt a little with the knees).
 COSTUME_JOINTS: tuple[str, ...] = (
     "lion_head",
     "head.pelvis",
     "head.chest",
     "tail.pelvis",
     "tail.chest",
-    "head.l_hip",
-    "head.r_hip",
-    "tail.l_hip",
-    "tail.r_hip",
+    "head.l_thigh",
+    "head.r_thigh",
+    "tail.l_thigh",
+    "tail.r_thigh",
     "tail.skull",
 )
 #: The influences derived from the poses (:func:`derived_matrices`): ``tail.skull`` is at
 #: the tail dancer's skull, turned as the line from his chest to the head dancer's pelvis,
 #: so the cloth over and beside the tail dancer's head goes where his head goes (when the
 #: head dancer turns and the tail dancer lags aside) without nodding with it.
-DERIVED_JOINTS: tuple[str, ...] = ("tail.skull",)
+#: The ``thigh`` frames ride on a dancer's knee, turned as his pelvis: the skirt beside a
+#: thigh goes where the knee goes (out with it in a wide stance) without turning with the
+#: thigh, which would swing the hem round the hip.
+DERIVED_JOINTS: tuple[str, ...] = (
+    "head.l_thigh",
+    "head.r_thigh",
+    "tail.l_thigh",
+    "tail.r_thigh",
+    "tail.skull",
+)
 #: Which dancer of a lion a role is (its row after the head dancer's).
 _ROLE_ROW = {"head": 0, "tail": 1}
 
@@ -81,13 +90,13 @@ LINING_GAP = 0.006
 RIM_HOLD = 0.18
 WEIGHT_POWER = 4.0
 #: How strongly an influence draws the cloth, against the others' inverse distance weights
-#: (1 if not listed): the hips only a little (a skirt, not trousers), the tail dancer's
+#: (1 if not listed): the thighs only a little (a skirt, not trousers), the tail dancer's
 #: skull strongly...
 STRENGTH: dict[str, float] = {
-    "head.l_hip": 0.5,
-    "head.r_hip": 0.5,
-    "tail.l_hip": 0.5,
-    "tail.r_hip": 0.5,
+    "head.l_thigh": 0.5,
+    "head.r_thigh": 0.5,
+    "tail.l_thigh": 0.5,
+    "tail.r_thigh": 0.5,
     "tail.skull": 10.0,
 }
 #: ...but only within this distance of its bones, metres (fading from half of it).
@@ -172,10 +181,13 @@ def derived_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     out = []
     for name in DERIVED_JOINTS:
         role, part = name.split(".")
-        assert part == "skull"
         r = h + _ROLE_ROW[role]
-        m = _between(poses, h)
-        m[:, :3, 3] = poses.positions[r, INDEX["head"]] + poses.world[r, INDEX["head"]] @ SKULL
+        if part == "skull":
+            m = _between(poses, h)
+            m[:, :3, 3] = poses.positions[r, INDEX["head"]] + poses.world[r, INDEX["head"]] @ SKULL
+        else:
+            m = _joint_matrix(poses, r, INDEX["pelvis"])
+            m[:, :3, 3] = poses.positions[r, INDEX[part.replace("thigh", "knee")]]
         out.append(m)
     return np.stack(out, axis=1)
 
@@ -227,7 +239,7 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
     def body(row: int, role: str) -> None:
         """Segments of a dancer's upper body (chest, neck, skull, shoulders: what his chest
         joint moves, the skull his ``skull`` frame's if there is one), lower body (spine,
-        hips: his pelvis) and legs (thigh and shin: his hip's)."""
+        hips: his pelvis) and thighs (his ``thigh`` frames')."""
         j = {name: local(row, name) for name in INDEX}
         upper = [(j["chest"], j["head"]), (j["l_shoulder"], j["r_shoulder"])]
         if f"{role}.skull" in COSTUME_JOINTS:
@@ -237,7 +249,7 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
         bones[f"{role}.chest"] = np.array(upper)
         bones[f"{role}.pelvis"] = np.array([(j["pelvis"], j["chest"]), (j["l_hip"], j["r_hip"])])
         for side in ("l", "r"):
-            bones[f"{role}.{side}_hip"] = np.array([(j[f"{side}_hip"], j[f"{side}_knee"])])
+            bones[f"{role}.{side}_thigh"] = np.array([(j[f"{side}_hip"], j[f"{side}_knee"])])
 
     bones = {"lion_head": np.stack([rim[:-1], rim[1:]], axis=1)}
     for role, row in _ROLE_ROW.items():
@@ -359,7 +371,7 @@ def _weights(layout: _Layout, points: Array) -> Array:
     frame); rows sum to 1 and at most four are > 0.
 
     The lion head holds the cloth within RIM_HOLD of its rim (fading smoothly to nothing
-    there); the rest follows the body influences (the dancers' pelvises, chests and hips,
+    there); the rest follows the body influences (the dancers' pelvises, chests and thighs,
     and the tail dancer's skull frame) by inverse distance to their bones to the power
     WEIGHT_POWER, scaled by each one's STRENGTH and faded out beyond its ZONE, so the cloth
     follows what is under it and blends smoothly in between. The fourth largest body weight

@@ -10,7 +10,9 @@ from numpy.typing import NDArray
 
 from rhycap_live.bench.cloth import LIMIT, ClothMeter, measure_play, plays_dir, sharp_turn
 from rhycap_live.core.body import PARENTS, adult
+from rhycap_live.core.commands import PlaySettings, script_commands
 from rhycap_live.core.director import Director, default_starts
+from rhycap_live.formats.play import load_play
 from rhycap_live.scene.cloth_fold import folds
 from rhycap_live.scene.costume import (
     COLUMNS,
@@ -184,3 +186,22 @@ def test_the_head_dancers_head_is_hidden_by_the_lion_head() -> None:
     assert not hidden[owner == len(SEGMENTS) + head].any()
     torso = [s.name for s in SEGMENTS].index("torso")
     assert not hidden[owner == torso].any()
+
+
+def test_the_skirt_goes_out_with_a_wide_stance() -> None:
+    """The Procession at 10 s (5 fps): the head dancer's left knee 46 cm out to his side.
+    The skirt beside a thigh rides on the knee (``thigh`` frames), so his leg stays under
+    it; turned with the thigh about the hip, it left his shin and shoe 50 cm through."""
+    director = Director(default_starts(1))
+    play = load_play(plays_dir() / "procession.toml")
+    director.schedule(script_commands([play], [0], PlaySettings())[0])
+    for k in range(51):
+        poses = director.advance(k / 5.0).poses
+    heads = np.array([0])
+    model = costume_model(PALETTES[0])
+    pos, nrm = skin(model, costume_joint_matrices(poses, heads))
+    points, owner = body_points(poses, heads, surface_samples(adult()))
+    joints = np.stack([poses.positions[heads], poses.positions[heads + 1]], axis=1)
+    hidden = hidden_by_head(poses, heads, points)
+    poke = poke_through(sheet(pos), sheet(nrm), points, owner, joints, hidden)
+    assert poke.depth[0] <= LIMIT, (poke.depth[0], poke.where(0))
