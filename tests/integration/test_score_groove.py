@@ -5,6 +5,9 @@ skates and no limb is clamped."""
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ProcessPoolExecutor
+from itertools import repeat
 from pathlib import Path
 
 import pytest
@@ -28,7 +31,9 @@ def test_the_groove_sessions_dance_on_their_beats_without_skating_or_clamping(
     sessions = groove_sessions(GROOVE)
     if not sessions:
         pytest.skip(f"the Groove MIDI excerpt is not beside the checkout ({GROOVE})")
-    rows = [groove_row(path, tmp_path) for path in sessions]
+    # the sessions are independent and deterministic: score them on every core
+    with ProcessPoolExecutor(max_workers=max(1, min(len(sessions), os.cpu_count() or 1))) as pool:
+        rows = list(pool.map(groove_row, sessions, repeat(tmp_path)))
     for r in rows:
         assert r["clamped_frames"] == 0, r["name"]
         assert r["foot_skate_mean_mps"] is None or r["foot_skate_mean_mps"] < TARGET_SKATE_MPS
