@@ -43,6 +43,11 @@ Array = NDArray[np.float64]
 FOLLOW_LEAN = 1.6
 #: Lion-head handles in the head's own frame (x left, y up, z forward), metres.
 HANDLES = np.array([[0.19, -0.06, -0.10], [-0.19, -0.06, -0.10]])
+#: The highest the head dancer's neck (his head joint) may be up the lion head's own y axis
+#: from its centre, metres: above it his skull (0.1 m over the neck, 0.11 m round) comes out
+#: through the top of the shell (``scene.lion_head``). The bundled plays and the Groove
+#: sessions hold it under 0.14; a head held low and drawn in would put it at 0.27.
+NECK_UNDER_HEAD = 0.16
 #: Where the tail dancer's hands hold the head dancer's belt, in his pelvis frame.
 BELT = np.array([[0.16, 0.02, -0.09], [-0.16, 0.02, -0.09]])
 #: Elbow pole directions in the frame of the upper body's heading: out, down, a little back.
@@ -395,14 +400,29 @@ class PoseSolver:
         head_dir = head_turn @ np.array([0.0, 0.0, 1.0])
         head_dir = np.cos(el)[:, None] * head_dir + np.sin(el)[:, None] * np.array([0.0, 1.0, 0.0])
         head_rot = head_turn @ rot_x(upper[:, kp.PITCH] - 0.5 * el) @ rot_z(-upper[:, kp.ROLL])
-        # The arms keep the head out from the chest: the elbows never fold shut.
+        # The arms keep the head out from the chest: the elbows never fold shut. And the lion
+        # head rests over the dancer's own head, never sinks onto it: held low and drawn in,
+        # it is lifted up its own y axis until his neck is NECK_UNDER_HEAD below its centre
+        # (the lift moves the arms' nearest reach: the lift is found twice, then the reach
+        # from the lifted head, so the elbows keep their fold; mostly nothing is lifted).
         handles = np.einsum("nij,kj->nki", head_rot, HANDLES)
         shoulders = chest_pos[:, None, :] + np.einsum("nij,kj->nki", chest_world, self._shoulders)
-        nearest = distance_floor(
-            shoulder_mid[:, None, :] + handles - shoulders, head_dir, self._arm_near / REACH
-        )
-        head_reach = soft_lower(upper[:, kp.REACH], nearest, REACH_EASE)
-        head_centre = shoulder_mid + head_reach[:, None] * head_dir
+        neck = chest_pos + chest_world @ off[INDEX["head"]]
+        up = head_rot[:, :, 1]
+        base = shoulder_mid
+        for k in range(3):
+            nearest = distance_floor(
+                base[:, None, :] + handles - shoulders, head_dir, self._arm_near / REACH
+            )
+            head_reach = soft_lower(upper[:, kp.REACH], nearest, REACH_EASE)
+            if k == 2:
+                break
+            rise = np.einsum("ni,ni->n", neck - shoulder_mid - head_reach[:, None] * head_dir, up)
+            lift = rise - soft_upper(rise, NECK_UNDER_HEAD, REACH_EASE)
+            if k == 0 and not np.any(lift > 0.0):
+                break
+            base = shoulder_mid + lift[:, None] * up
+        head_centre = base + head_reach[:, None] * head_dir
         hold_centre = np.where(carry[:, :, 0], head_centre, led_pelvis)
         hold_rot = np.where(carry, head_rot, lead_rot)
         grips = c.grips

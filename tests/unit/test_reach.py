@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -9,7 +11,13 @@ from hypothesis import strategies as st
 from rhycap_live.core import ik
 from rhycap_live.core import keypose as kp
 from rhycap_live.core.body import INDEX, adult
-from rhycap_live.core.pose_solver import HEAD_POSTURE, TAIL_POSTURE, PoseSolver, limb_chains
+from rhycap_live.core.pose_solver import (
+    HEAD_POSTURE,
+    NECK_UNDER_HEAD,
+    TAIL_POSTURE,
+    PoseSolver,
+    limb_chains,
+)
 from rhycap_live.core.reach import (
     REACH,
     ankle_ceiling,
@@ -20,6 +28,9 @@ from rhycap_live.core.reach import (
     soft_upper,
 )
 from rhycap_live.core.rotations import axis_angle, rot_x
+from rhycap_live.scene.costume import SKULL
+from rhycap_live.scene.dancer import SEGMENTS
+from rhycap_live.scene.lion_head import inside_shell
 
 finite = st.floats(-10.0, 10.0, allow_nan=False)
 widths = st.floats(0.001, 1.0)
@@ -264,3 +275,30 @@ def test_a_pelvis_sinking_onto_a_lifted_foot_lowers_the_foot_and_clamps_nothing(
     assert 0.3 < lifted[1] < 0.436  # lowered, not dropped
     np.testing.assert_allclose(lifted[[0, 2]], low[1, [right, right + 2]], atol=1e-9)
     np.testing.assert_allclose(planted, low[1, kp.FOOT_BASE[0] : kp.FOOT_BASE[0] + 3], atol=1e-9)
+
+
+def test_the_lion_head_is_held_over_the_head_dancers_head_never_on_it() -> None:
+    """The Groove session pop 132 at 5.0 s: the lion head, held low and drawn in, sank onto
+    the head dancer (his neck 0.27 m up its frame) and his skull came out through its top.
+    Over low, drawn-in and tipped key poses his neck now stays at most NECK_UNDER_HEAD (and
+    the reach's easing) up the head's frame, the top of his skull inside the shell, and no
+    arm clamps."""
+    body = adult()
+    solver = PoseSolver(body, [HEAD_POSTURE, TAIL_POSTURE], [-1, 0])
+    lower = kp.standing(body, np.zeros(2), np.array([0.0, -0.78]), np.zeros(2))
+    skull_radius = next(s.radii[0] for s in SEGMENTS if s.name == "head")
+    top = SKULL + np.array([0.0, skull_radius, 0.0])
+    worst = 0.0
+    for elevation, reach, pitch in itertools.product(
+        (-0.6, -0.4, -0.2, 0.0), (0.0, 0.1, 0.2, 0.3, 0.4), (-0.3, 0.0)
+    ):
+        upper = kp.head_pose(m=2)
+        upper[:, [kp.ELEVATION, kp.REACH, kp.PITCH]] = elevation, reach, pitch
+        poses = solver.solve(lower, upper)
+        neck = poses.positions[0, INDEX["head"]] - poses.held_at[0]
+        rise = float(neck @ poses.held_rot[0][:, 1])
+        worst = max(worst, rise)
+        skull_top = neck + poses.world[0, INDEX["head"]] @ top
+        assert inside_shell(skull_top @ poses.held_rot[0]), (elevation, reach, pitch)
+        assert not poses.clamped.any(), (elevation, reach, pitch)
+    assert NECK_UNDER_HEAD - 0.01 < worst <= NECK_UNDER_HEAD + 0.01
