@@ -326,11 +326,14 @@ def test_clock_out_sends_the_sessions_beat_as_midi_clock(
         (p - round(p)) * 60.0 / (24.0 * state.tempo())
         for p in (24.0 * state.beatAtTime(round(1e6 * t), QUANTUM) for t in heard_now)
     )
-    # 48 a second at 120 BPM, none lost, from when the transport ran (it starts on a bar
-    # after the show's first frame, which a loaded machine makes late)
+    # 24 a quarter at the session's tempo (the peer's 120 BPM; once on CI the session ran
+    # at the play's 92, the pulses 27 ms apart and on the peer's grid), none lost, from when
+    # the transport ran (it starts on a bar after the show's first frame, which a loaded
+    # machine makes late)
+    rate = 24.0 * state.tempo() / 60.0
     began = max((when for status, when in transport if status != 0xFC), default=heard_now[0])
     ran = heard_now[-1] - max(began, heard_now[0])
-    assert len(offsets) > 48 and len([t for t in heard_now if t >= began]) >= 48 * ran - 2
+    assert len(offsets) > rate and len([t for t in heard_now if t >= began]) >= rate * ran - 2
     median = offsets[len(offsets) // 2]
     within = sum(abs(x) < 0.003 for x in offsets) / len(offsets)
     print(f"\n{len(offsets)} pulses: {1e3 * offsets[0]:.3f} .. {1e3 * offsets[-1]:.3f} ms off the "
