@@ -22,8 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from .costume import COLUMNS, ROWS
-from .mesh import grid_indices
+from .costume import sheet_triangles
 
 Array = NDArray[np.float64]
 
@@ -41,15 +40,11 @@ class Folds:
     smallest: Array
 
 
-def _triangles() -> NDArray[np.int_]:
-    return grid_indices(ROWS, COLUMNS, wrap=False).astype(np.int_)
-
-
 def _faces(grid: Array) -> Array:
     """``(L, T, 3)`` area vectors (twice the area, along the face normal) of the sheet
     ``grid (L, ROWS, COLUMNS, 3)``'s triangles."""
     p = grid.reshape(grid.shape[0], -1, 3)
-    t = _triangles()
+    t = sheet_triangles()
     return np.cross(p[:, t[:, 1]] - p[:, t[:, 0]], p[:, t[:, 2]] - p[:, t[:, 0]])
 
 
@@ -59,7 +54,7 @@ def folds(bind: Array, grid: Array, normals: Array) -> Folds:
     rest = np.linalg.norm(_faces(np.asarray(bind, np.float64)[None]), axis=-1)[0]
     real = rest > 1e-10  # the rear's corners are points
     face = _faces(np.asarray(grid, np.float64))[:, real]
-    t = _triangles()[real]
+    t = sheet_triangles()[real]
     n = np.asarray(normals, np.float64).reshape(grid.shape[0], -1, 3)[:, t].sum(axis=2)
     turned = np.sum(face * n, axis=-1) < 0.0
     ratio = np.linalg.norm(face, axis=-1) / rest[real]

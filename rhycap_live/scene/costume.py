@@ -18,6 +18,7 @@ decorations (scales, fringe, tail) are placed by ``(u, v)`` and take the weights
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ from ..core.body import INDEX
 from ..core.director import Director, default_starts
 from ..core.pose_solver import PoseBatch
 from .lion_head import back_rim, head_matrices
-from .mesh import Mesh, flipped, merge, spikes, surface, swept_tube
+from .mesh import Mesh, flipped, grid_indices, merge, spikes, surface, swept_tube
 from .palette import LionPalette
 
 Array = NDArray[np.float64]
@@ -637,6 +638,15 @@ def sheet(points: NDArray[np.floating]) -> Array:
     ``(L, V, 3)`` (positions or normals: the grid's vertices come first in the mesh)."""
     p = np.asarray(points, np.float64)
     return p[:, : ROWS * COLUMNS].reshape(p.shape[0], ROWS, COLUMNS, 3)
+
+
+@functools.cache
+def sheet_triangles() -> NDArray[np.int_]:
+    """``(T, 3)`` the outer cloth grid's triangles (of :func:`sheet`'s ``ROWS * COLUMNS``
+    vertices, two a quad as ``mesh.surface`` winds them)."""
+    tri = grid_indices(ROWS, COLUMNS, wrap=False).astype(np.int_)
+    tri.flags.writeable = False  # cached: shared by every caller
+    return tri
 
 
 def skin(

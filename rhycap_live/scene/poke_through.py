@@ -40,10 +40,9 @@ from numpy.typing import NDArray
 
 from ..core.body import PARENTS
 from ..core.pose_solver import PoseBatch
-from .costume import COLUMNS, ROWS, boundary
+from .costume import COLUMNS, ROWS, boundary, sheet_triangles
 from .dancer import SEGMENT_JOINTS, SEGMENTS
 from .lion_head import head_matrices, inside_shell
-from .mesh import grid_indices
 
 Array = NDArray[np.float64]
 
@@ -217,7 +216,7 @@ def crossings(flat: Array, start: Array, end: Array) -> NDArray[np.int_]:
     """``(N,)`` how many times each segment from ``start`` to ``end`` (``(N, 3)`` each)
     crosses the sheet ``flat (ROWS * COLUMNS, 3)`` (its triangles as ``mesh.surface``
     winds them; Moeller-Trumbore, the segment's own length)."""
-    tri = _sheet_triangles()
+    tri = sheet_triangles()
     a = flat[tri[:, 0]]
     e1, e2 = flat[tri[:, 1]] - a, flat[tri[:, 2]] - a  # (T, 3)
     d = (end - start)[:, None, :]  # (N, 1, 3)
@@ -276,7 +275,7 @@ def layers_above(points: Array, flat: Array) -> NDArray[np.int_]:
     """``(N,)`` how many times the vertical ray up from each of ``points (N, 3)`` crosses
     the sheet ``flat (ROWS * COLUMNS, 3)`` (its triangles as ``mesh.surface`` winds them):
     odd under the cloth (one layer, or three where it folds), even outside it."""
-    tri = _sheet_triangles()
+    tri = sheet_triangles()
     a, b, c = flat[tri[:, 0]], flat[tri[:, 1]], flat[tri[:, 2]]  # (T, 3) each
     # barycentric coordinates of the points in each triangle seen from above (x, z)
     e1, e2 = (b - a)[:, [0, 2]], (c - a)[:, [0, 2]]
@@ -289,11 +288,6 @@ def layers_above(points: Array, flat: Array) -> NDArray[np.int_]:
     inside = ok & (v >= 0.0) & (w >= 0.0) & (v + w < 1.0)
     height = a[:, 1] + v * (b - a)[:, 1] + w * (c - a)[:, 1]
     return np.asarray(np.sum(inside & (height > points[:, None, 1]), axis=1), np.int_)
-
-
-@functools.cache
-def _sheet_triangles() -> NDArray[np.int_]:
-    return grid_indices(ROWS, COLUMNS, wrap=False).astype(np.int_)
 
 
 def _to_border(points: Array, flat: Array) -> Array:
