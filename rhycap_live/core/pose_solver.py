@@ -409,20 +409,24 @@ class PoseSolver:
         shoulders = chest_pos[:, None, :] + np.einsum("nij,kj->nki", chest_world, self._shoulders)
         neck = chest_pos + chest_world @ off[INDEX["head"]]
         up = head_rot[:, :, 1]
-        base = shoulder_mid
-        for k in range(3):
-            nearest = distance_floor(
-                base[:, None, :] + handles - shoulders, head_dir, self._arm_near / REACH
-            )
-            head_reach = soft_lower(upper[:, kp.REACH], nearest, REACH_EASE)
-            if k == 2:
-                break
-            rise = np.einsum("ni,ni->n", neck - shoulder_mid - head_reach[:, None] * head_dir, up)
-            lift = rise - soft_upper(rise, NECK_UNDER_HEAD, REACH_EASE)
-            if k == 0 and not np.any(lift > 0.0):
-                break
+
+        def reach_from(lift: Array) -> Array:
             base = shoulder_mid + lift[:, None] * up
-        head_centre = base + head_reach[:, None] * head_dir
+            near = self._arm_near / REACH
+            nearest = distance_floor(base[:, None, :] + handles - shoulders, head_dir, near)
+            return soft_lower(upper[:, kp.REACH], nearest, REACH_EASE)
+
+        def lift_at(reach: Array) -> Array:
+            rise = np.einsum("ni,ni->n", neck - shoulder_mid - reach[:, None] * head_dir, up)
+            lifted = rise - soft_upper(rise, NECK_UNDER_HEAD, REACH_EASE)
+            return np.where(c.carriers, lifted, 0.0)  # a follower holds no head
+
+        head_reach = reach_from(np.zeros(n))
+        lift = lift_at(head_reach)
+        if np.any(lift > 0.0):
+            lift = lift_at(reach_from(lift))
+            head_reach = reach_from(lift)
+        head_centre = shoulder_mid + lift[:, None] * up + head_reach[:, None] * head_dir
         hold_centre = np.where(carry[:, :, 0], head_centre, led_pelvis)
         hold_rot = np.where(carry, head_rot, lead_rot)
         grips = c.grips
