@@ -184,9 +184,9 @@ def test_clock_follows_the_tempo_and_a_tap_with_jitter_under_a_millisecond(
     gaps = dt[dt > 1.5 * slow]
     lost = np.round(gaps / np.where(t[dt > 1.5 * slow] < t[-1] - 3.0, slow, fast)) - 1
     assert lost.sum() <= server_trouble(tmp_path_factory) - trouble, gaps
-    # the tap: the first clearly faster interval; before it the set tempo, in the last 3 s
-    # (from 1.5 s after the last tap) the tapped one
-    change = t[int(np.argmax(dt < 0.5 * (slow + fast)))]
+    # the tap: where the clock turns clearly faster for a quarter; before it the set tempo,
+    # in the last 3 s (from 1.5 s after the last tap) the tapped one
+    change = tempo_change(t, dt, 0.5 * (slow + fast))
     before, after = dt[t < change - 2 * slow], dt[t > t[-1] - 3.0]
     assert len(before) > 100 and len(after) > 100
     # 24 clocks a quarter at each tempo, and the jitter at the receiver against the ideal
@@ -194,6 +194,20 @@ def test_clock_follows_the_tempo_and_a_tap_with_jitter_under_a_millisecond(
     late_cycles = server_trouble(tmp_path_factory) - trouble
     check_clock(before, slow, late_cycles)
     check_clock(after, fast, late_cycles)
+
+
+def tempo_change(t: np.ndarray, dt: np.ndarray, threshold: float) -> float:
+    """The start (seconds) of the first quarter of clocks (24 intervals ``dt`` starting at
+    ``t``) whose median is shorter than ``threshold``: at most a quarter before the tempo
+    turned faster, never after it.
+
+    Not the first short interval: a show that stalled (a loaded machine, its first frames)
+    catches its late pulses up at most twice as fast, a few short intervals at the old tempo
+    (CI once saw them open the clock, so the set tempo's intervals read as none)."""
+    quarters = np.lib.stride_tricks.sliding_window_view(dt, 24)
+    faster = np.median(quarters, axis=1) < threshold
+    assert faster.any(), "the clock never turned faster"
+    return float(t[int(np.argmax(faster))])
 
 
 def check_clock(
