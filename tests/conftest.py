@@ -60,6 +60,15 @@ def jack(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, str]]:
         yield {**os.environ, "JACK_DEFAULT_SERVER": name, "JACK_NO_START_SERVER": "1"}
 
 
+def server_trouble(factory: pytest.TempPathFactory) -> int:
+    """The late cycles and missed deadlines the ``jack`` fixture's server has logged so far:
+    where it rose during a measurement, the server did not keep real time (a loaded
+    machine) and MIDI it carried may have come late or been dropped."""
+    log = factory.getbasetemp() / "jack0" / "jackd.log"
+    text = log.read_text(errors="replace") if log.exists() else ""
+    return sum(1 for line in text.splitlines() if "XRun" in line or "error" in line)
+
+
 _GL_PROBE = (
     "import pyglet; pyglet.options['headless'] = True; import pyglet.window; "
     "pyglet.window.Window(16, 16, visible=False).close()"

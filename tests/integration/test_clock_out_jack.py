@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import _missing
+from conftest import _missing, server_trouble
 from jack_sender import open_sender
 
 from rhycap_live.formats.smf import load_midi
@@ -119,13 +119,6 @@ def wait_for(path: Path, what: bytes, timeout: float = 30.0) -> None:
     while what not in path.read_bytes():
         assert time.monotonic() < deadline, f"{what!r} never came: {path.read_text()[-300:]}"
         time.sleep(0.05)
-
-
-def server_trouble(factory: pytest.TempPathFactory) -> int:
-    """The late cycles and missed deadlines the ``jack`` fixture's server has logged."""
-    log = factory.getbasetemp() / "jack0" / "jackd.log"
-    text = log.read_text(errors="replace") if log.exists() else ""
-    return sum(1 for line in text.splitlines() if "XRun" in line or "error" in line)
 
 
 def test_clock_follows_the_tempo_and_a_tap_with_jitter_under_a_millisecond(

@@ -23,8 +23,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from conftest import server_trouble
 from jack_sender import open_sender
-from test_clock_out_jack import server_trouble
 
 from rhycap_live.formats.play import load_play
 
