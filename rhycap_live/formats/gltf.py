@@ -13,7 +13,7 @@ Scene graph (``k`` a lion, ``role`` ``head`` or ``tail``, ``joint`` a name of
       lion<k>_<role>.pelvis      translation and rotation animated
         lion<k>_<role>.chest     translation = the rest offset; rotation animated
           ...                    the 15 joints nested as core.body.PARENTS
-      lion<k>_<derived>          a DERIVED_JOINTS frame (tail.skull); translation and
+      lion<k>_<derived>          a DERIVED_JOINTS frame (role.hips, ...); translation and
                                  rotation animated
       lion<k>_lion_head          the head's shell; translation and rotation animated
         lion<k>_lion_head.jaw      translation = the hinge's pivot; rotation animated

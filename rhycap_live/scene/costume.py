@@ -3,9 +3,9 @@
 The cloth runs from the lion head's back rim over the head dancer's back and the tail
 dancer's bent back to a rounded rear and a tail behind the tail dancer's pelvis, and hangs
 down both sides to about knee height. It is one linear-blend-skinned mesh: every vertex
-follows up to four of the ``K`` influences of ``COSTUME_JOINTS`` (the lion head and the two
-dancers' pelvis and chest), with weights that blend smoothly along the body, so the show can
-deform it every frame and the glTF export can store it as a skin.
+follows up to four of the ``K`` influences of ``COSTUME_JOINTS`` (the lion head, the two
+dancers' hips, chests and knees), with weights that blend smoothly along the body, so the
+show can deform it every frame and the glTF export can store it as a skin.
 
 Frames: world, metres, y up (``core.body``). Shapes: ``V`` vertices, ``K`` influences, ``L``
 lions; ``weights (V, 4)``, ``influences (V, 4)``, ``inverse_bind (K, 4, 4)``, joint matrices
@@ -37,13 +37,13 @@ Array = NDArray[np.float64]
 SKULL = np.array([0.0, 0.1, 0.02])
 
 #: The influences: the lion head, then ``role.joint`` of the lion's two dancers (their
-#: pelvis and chest), then the frames of ``DERIVED_JOINTS``, which are no dancer's joint
-#: (the ``thigh`` frames move the skirt a little with the knees).
+#: chest) and the frames of ``DERIVED_JOINTS``, which are no dancer's joint (their hips,
+#: and the ``thigh`` frames that move the skirt a little with the knees).
 COSTUME_JOINTS: tuple[str, ...] = (
     "lion_head",
-    "head.pelvis",
+    "head.hips",
     "head.chest",
-    "tail.pelvis",
+    "tail.hips",
     "tail.chest",
     "head.l_thigh",
     "head.r_thigh",
@@ -51,20 +51,26 @@ COSTUME_JOINTS: tuple[str, ...] = (
     "tail.r_thigh",
     "tail.skull",
 )
-#: The influences derived from the poses (:func:`derived_matrices`): ``tail.skull`` is at
-#: the tail dancer's skull, turned as the line from his chest to the head dancer's pelvis,
-#: so the cloth over and beside the tail dancer's head goes where his head goes (when the
-#: head dancer turns and the tail dancer lags aside) without nodding with it.
-#: The ``thigh`` frames ride on a dancer's knee, turned as his pelvis: the skirt beside a
-#: thigh goes where the knee goes (out with it in a wide stance) without turning with the
-#: thigh, which would swing the hem round the hip.
+#: The influences derived from the poses (:func:`derived_matrices`), every one turned as the
+#: lion's line (the tail dancer's chest to the head dancer's pelvis), not as a dancer's
+#: bone, and placed at a joint of his (``_DERIVED_AT``): the cloth beside it goes where the
+#: joint goes but does not turn with his body, which would swing the flanks and the hem, half
+#: a metre out, round him (a head dancer turned 20 degrees against his lion in a lunge drew
+#: the flank across his own thigh). The ``hips`` frames are at a dancer's pelvis; the
+#: ``thigh`` frames on his knees (the skirt goes out with a knee in a wide stance); the
+#: ``tail.skull`` frame at the tail dancer's skull (the cloth over and beside his head goes
+#: where his head goes when the head dancer turns and he lags aside, without nodding with it).
 DERIVED_JOINTS: tuple[str, ...] = (
+    "head.hips",
+    "tail.hips",
     "head.l_thigh",
     "head.r_thigh",
     "tail.l_thigh",
     "tail.r_thigh",
     "tail.skull",
 )
+#: The joint each part of a derived frame is at (``skull``: his skull's centre, ``SKULL``).
+_DERIVED_AT = {"hips": "pelvis", "l_thigh": "l_knee", "r_thigh": "r_knee"}
 #: Which dancer of a lion a role is (its row after the head dancer's).
 _ROLE_ROW = {"head": 0, "tail": 1}
 
@@ -179,18 +185,16 @@ def derived_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     """``(L, D, 4, 4)`` world transforms (rigid) of the ``DERIVED_JOINTS`` of the lions whose
     head dancers are the rows ``heads (L,)``."""
     h = np.asarray(heads, dtype=np.int_)
-    out = []
-    for name in DERIVED_JOINTS:
+    out = np.repeat(_between(poses, h)[:, None], len(DERIVED_JOINTS), axis=1)
+    for d, name in enumerate(DERIVED_JOINTS):
         role, part = name.split(".")
         r = h + _ROLE_ROW[role]
         if part == "skull":
-            m = _between(poses, h)
-            m[:, :3, 3] = poses.positions[r, INDEX["head"]] + poses.world[r, INDEX["head"]] @ SKULL
+            at = poses.positions[r, INDEX["head"]] + poses.world[r, INDEX["head"]] @ SKULL
         else:
-            m = _joint_matrix(poses, r, INDEX["pelvis"])
-            m[:, :3, 3] = poses.positions[r, INDEX[part.replace("thigh", "knee")]]
-        out.append(m)
-    return np.stack(out, axis=1)
+            at = poses.positions[r, INDEX[_DERIVED_AT[part]]]
+        out[:, d, :3, 3] = at
+    return out
 
 
 def costume_joint_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
@@ -240,7 +244,7 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
     def body(row: int, role: str) -> None:
         """Segments of a dancer's upper body (chest, neck, skull, shoulders: what his chest
         joint moves, the skull his ``skull`` frame's if there is one), lower body (spine,
-        hips: his pelvis) and thighs (his ``thigh`` frames')."""
+        hips: his ``hips`` frame's) and thighs (his ``thigh`` frames')."""
         j = {name: local(row, name) for name in INDEX}
         upper = [(j["chest"], j["head"]), (j["l_shoulder"], j["r_shoulder"])]
         if f"{role}.skull" in COSTUME_JOINTS:
@@ -248,7 +252,7 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
         else:
             upper.append((j["head"], skull(row)))
         bones[f"{role}.chest"] = np.array(upper)
-        bones[f"{role}.pelvis"] = np.array([(j["pelvis"], j["chest"]), (j["l_hip"], j["r_hip"])])
+        bones[f"{role}.hips"] = np.array([(j["pelvis"], j["chest"]), (j["l_hip"], j["r_hip"])])
         for side in ("l", "r"):
             bones[f"{role}.{side}_thigh"] = np.array([(j[f"{side}_hip"], j[f"{side}_knee"])])
 

@@ -4,15 +4,29 @@ whose answers are known, at rest, on a calm play and on a sharp turn on the spot
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from rhycap_live.bench.cloth import LIMIT, ClothMeter, measure_play, plays_dir, sharp_turn
+from rhycap_live.app import RunOptions, Show, replay
+from rhycap_live.bench.cloth import (
+    GROOVE,
+    LIMIT,
+    ClothMeter,
+    groove_sessions,
+    measure_play,
+    plays_dir,
+    sharp_turn,
+)
 from rhycap_live.core.body import PARENTS, adult
 from rhycap_live.core.commands import PlaySettings, script_commands
-from rhycap_live.core.director import Director, default_starts
+from rhycap_live.core.conductor import HitRecord
+from rhycap_live.core.director import Director, Frame, default_starts
+from rhycap_live.formats.mapping import default_mapping
 from rhycap_live.formats.play import load_play
+from rhycap_live.formats.smf import load_midi
 from rhycap_live.scene.cloth_fold import folds
 from rhycap_live.scene.costume import (
     COLUMNS,
@@ -205,3 +219,39 @@ def test_the_skirt_goes_out_with_a_wide_stance() -> None:
     hidden = hidden_by_head(poses, heads, points)
     poke = poke_through(sheet(pos), sheet(nrm), points, owner, joints, hidden)
     assert poke.depth[0] <= LIMIT, (poke.depth[0], poke.where(0))
+
+
+class _Window(ClothMeter):
+    """A cloth meter that measures only the frames from ``start`` to ``end``, seconds."""
+
+    def __init__(self, name: str, start: float, end: float) -> None:
+        super().__init__(name)
+        self.start, self.end = start, end
+
+    def observe(self, frame: Frame, hits: Sequence[HitRecord] = ()) -> None:
+        if self.start - 1e-9 <= frame.t <= self.end + 1e-9:
+            super().observe(frame, hits)
+
+
+@pytest.mark.parametrize(
+    ("session", "start"), [("4_latin-brazilian_92", 14.8), ("150_soul_105", 18.0)]
+)
+def test_a_head_dancer_turned_against_his_lion_stays_under_its_flank(
+    session: str, start: float
+) -> None:
+    """Groove sessions at 10 fps where the head dancer lunges turned 18 degrees (and more)
+    against his lion's line: his thigh and hips stay under the flank beside him. The cloth
+    beside his hips and knees rides on frames turned as the lion's line (``hips``,
+    ``thigh``); turned with his pelvis, the flank half a metre out swung across his own
+    thigh, 34 cm (latin, 15.2 s) and 27 cm (soul, 18.4 s) through."""
+    found = [p for p in groove_sessions() if p.stem.startswith(session)]
+    if not found:
+        pytest.skip(f"the Groove MIDI excerpt is not beside the checkout ({GROOVE})")
+    meter = _Window(session, start, start + 0.8)
+
+    def view(show: Show) -> ClothMeter:
+        return meter
+
+    replay(load_midi(found[0]), default_mapping(), RunOptions(fps=10.0, seconds=start + 0.85), view)
+    assert meter.result.frames == 9
+    assert meter.result.worst <= LIMIT, (meter.result.worst, meter.result.where)

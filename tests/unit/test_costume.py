@@ -245,7 +245,7 @@ def test_batched_over_lions(model: SkinnedMesh) -> None:
     assert matrices.shape == (3, K, 4, 4)
     np.testing.assert_allclose(matrices[1], costume_joint_matrices(poses, np.array([2]))[0])
     np.testing.assert_allclose(matrices[:, 0], head_matrices(poses, heads))
-    pelvis = COSTUME_JOINTS.index("tail.pelvis")
+    pelvis = COSTUME_JOINTS.index("tail.hips")
     np.testing.assert_allclose(matrices[:, pelvis, :3, 3], poses.positions[heads + 1, 0])
     pos, _ = skin(model, matrices)
     one, _ = skin(model, matrices[2:3])
