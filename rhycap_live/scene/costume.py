@@ -27,6 +27,8 @@ from numpy.typing import NDArray
 from ..core.body import INDEX
 from ..core.director import Director, default_starts
 from ..core.pose_solver import PoseBatch
+from .cloth_push import MEASURED_SHARE, SleeveProbe, sleeve_frames
+from .dancer import SEGMENTS
 from .lion_head import back_rim, head_matrices
 from .mesh import Mesh, flipped, grid_indices, merge, spikes, surface, swept_tube
 from .palette import LionPalette
@@ -50,6 +52,8 @@ COSTUME_JOINTS: tuple[str, ...] = (
     "tail.l_thigh",
     "tail.r_thigh",
     "tail.skull",
+    "head.l_sleeve",
+    "head.r_sleeve",
 )
 #: The influences derived from the poses (:func:`derived_matrices`), every one turned as the
 #: lion's line (the tail dancer's chest to the head dancer's pelvis), not as a dancer's
@@ -68,7 +72,14 @@ DERIVED_JOINTS: tuple[str, ...] = (
     "tail.l_thigh",
     "tail.r_thigh",
     "tail.skull",
+    "head.l_sleeve",
+    "head.r_sleeve",
 )
+#: The cloth beside the head dancer's arms follows these, pushed out by the arms
+#: (``scene.cloth_push``): the left one, then the right.
+SLEEVES: tuple[str, ...] = ("head.l_sleeve", "head.r_sleeve")
+_SLEEVE_COLUMNS = [COSTUME_JOINTS.index(name) for name in SLEEVES]
+_DERIVED_COLUMNS = [COSTUME_JOINTS.index(name) for name in DERIVED_JOINTS]
 #: The joint each part of a derived frame is at (``skull``: his skull's centre, ``SKULL``).
 _DERIVED_AT = {"hips": "pelvis", "l_thigh": "l_knee", "r_thigh": "r_knee"}
 #: Which dancer of a lion a role is (its row after the head dancer's).
@@ -95,6 +106,12 @@ LINING_GAP = 0.006
 #: does not drag the whole front of the costume round); elsewhere the weights fall off as
 #: the distance to the dancers' bones to this power.
 RIM_HOLD = 0.18
+#: The sleeves: the most of the cloth's weight one takes, on the cloth from NEAR to FAR
+#: metres of its arm's bones (in the bind pose) and only past the head's hold on the rim,
+#: fading in over RIM_GAP metres (so a point follows at most four influences).
+SLEEVE_SHARE = 0.8
+SLEEVE_NEAR, SLEEVE_FAR = 0.2, 0.55
+SLEEVE_RIM_GAP = 0.08
 WEIGHT_POWER = 4.0
 #: How strongly an influence draws the cloth, against the others' inverse distance weights
 #: (1 if not listed): the thighs only a little (a skirt, not trousers), the tail dancer's
@@ -145,6 +162,7 @@ class _Layout:
     y_hem: Array  # (Q,) height of the hem
     width: Array  # (Q,) half width
     bones: dict[str, Array]  # per influence, (S, 2, 3) the segments the cloth is weighted by
+    arms: Array  # (2, 2, 2, 3) the head dancer's left and right upper arm and forearm
 
 
 def _smoothstep(x: Array, lo: float, hi: float) -> Array:
@@ -184,34 +202,104 @@ def _between(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
 def derived_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     """``(L, D, 4, 4)`` world transforms (rigid) of the ``DERIVED_JOINTS`` of the lions whose
     head dancers are the rows ``heads (L,)``."""
-    h = np.asarray(heads, dtype=np.int_)
-    out = np.repeat(_between(poses, h)[:, None], len(DERIVED_JOINTS), axis=1)
-    for d, name in enumerate(DERIVED_JOINTS):
-        role, part = name.split(".")
-        r = h + _ROLE_ROW[role]
-        if part == "skull":
-            at = poses.positions[r, INDEX["head"]] + poses.world[r, INDEX["head"]] @ SKULL
-        else:
-            at = poses.positions[r, INDEX[_DERIVED_AT[part]]]
-        out[:, d, :3, 3] = at
-    return out
+    return costume_joint_matrices(poses, heads)[:, _DERIVED_COLUMNS]
 
 
 def costume_joint_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     """``(L, K, 4, 4)`` world transforms of the ``COSTUME_JOINTS`` of the lions whose head
     dancers are the rows ``heads (L,)`` (each tail dancer is the next row)."""
     h = np.asarray(heads, dtype=np.int_)
-    derived = derived_matrices(poses, h)
-    out = []
-    for name in COSTUME_JOINTS:
+    out = _placed_matrices(poses, h)
+    arms = _arm_samples(poses, h)
+    line = _between(poses, h)[:, :3, :3]
+    out[:, _SLEEVE_COLUMNS] = sleeve_frames(_sleeve_probe(), out, line, arms, _ARM_RADII)
+    return out
+
+
+def _placed_matrices(poses: PoseBatch, h: NDArray[np.int_]) -> Array:
+    """``(L, K, 4, 4)`` the influences' world transforms but the sleeves' (identity): the
+    lion head, the dancers' joints, the frames placed at their joints."""
+    out = np.repeat(np.eye(4)[None, None], len(h), axis=0).repeat(len(COSTUME_JOINTS), axis=1)
+    line = _between(poses, h)
+    for k, name in enumerate(COSTUME_JOINTS):
         if name == "lion_head":
-            out.append(head_matrices(poses, h))
-        elif name in DERIVED_JOINTS:
-            out.append(derived[:, DERIVED_JOINTS.index(name)])
+            out[:, k] = head_matrices(poses, h)
+            continue
+        if name in SLEEVES:
+            continue
+        role, part = name.split(".")
+        r = h + _ROLE_ROW[role]
+        if part in INDEX:
+            out[:, k] = _joint_matrix(poses, r, INDEX[part])
+            continue
+        out[:, k] = line
+        if part == "skull":
+            skull = poses.world[r, INDEX["head"]] @ SKULL
+            out[:, k, :3, 3] = poses.positions[r, INDEX["head"]] + skull
         else:
-            role, joint = name.split(".")
-            out.append(_joint_matrix(poses, h + _ROLE_ROW[role], INDEX[joint]))
-    return np.stack(out, axis=1)
+            out[:, k, :3, 3] = poses.positions[r, INDEX[_DERIVED_AT[part]]]
+    return out
+
+
+#: Where the sleeves' push is measured along each of the head dancer's arms: this many
+#: points along the upper arm and as many along the forearm.
+_ARM_POINTS = 5
+_ARM_BONES = (("shoulder", "elbow"), ("elbow", "wrist"))
+_ARM_RADII = np.concatenate(
+    [
+        np.linspace(seg.radii[0], seg.radii[1], _ARM_POINTS)
+        for name in ("l_upper_arm", "l_forearm")
+        for seg in SEGMENTS
+        if seg.name == name
+    ]
+)
+
+
+def _arm_samples(poses: PoseBatch, h: NDArray[np.int_]) -> Array:
+    """``(L, 2, Q, 3)`` points along the left and right arm of the head dancers ``h``:
+    ``_ARM_POINTS`` from shoulder to elbow, as many from elbow to wrist."""
+    t = np.linspace(0.0, 1.0, _ARM_POINTS)[:, None]
+    sides = []
+    for side in ("l", "r"):
+        parts = []
+        for a, b in _ARM_BONES:
+            pa = poses.positions[h, INDEX[f"{side}_{a}"]][:, None]
+            pb = poses.positions[h, INDEX[f"{side}_{b}"]][:, None]
+            parts.append(pa + t * (pb - pa))
+        sides.append(np.concatenate(parts, axis=1))
+    return np.stack(sides, axis=1)
+
+
+@functools.cache
+def _sleeve_probe() -> SleeveProbe:
+    """The cloth the sleeves push, from the default bind lion (:func:`bind_pose`): each
+    sleeve's points with at least MEASURED_SHARE of it. A costume bound elsewhere moves
+    the same, as the frames are motions from there."""
+    bind = bind_pose()
+    layout, frame = _layout(bind)
+    u = _rows(layout, ROWS)[:, None] * np.ones((1, COLUMNS))
+    v = np.ones((ROWS, 1)) * np.linspace(-1.0, 1.0, COLUMNS)[None, :]
+    local = _sheet(layout, u, v).reshape(-1, 3)
+    dense = _weights(layout, local)
+    share = dense[:, _SLEEVE_COLUMNS].T  # (2, P)
+    # each sleeve's patch: the points where the push is measured (as many on each side)
+    count = int(np.sum(share[0] >= MEASURED_SHARE))
+    keep = np.argsort(-share, axis=1, kind="stable")[:, :count]  # (2, R)
+    rest = dense[keep]
+    rest[..., _SLEEVE_COLUMNS] = 0.0
+    rest /= rest.sum(axis=-1, keepdims=True)
+    normals = _sheet_normal(layout, u, v).reshape(-1, 3)
+    probe = SleeveProbe(
+        points=local[keep] @ frame[:3, :3].T + frame[:3, 3],
+        normals=normals[keep] @ frame[:3, :3].T,
+        weights=rest,
+        share=np.take_along_axis(share, keep, axis=1),
+        inverse_bind=np.linalg.inv(_placed_matrices(bind, np.array([0]))[0]),
+        line=_between(bind, np.array([0]))[0, :3, :3],
+    )
+    for a in vars(probe).values():
+        a.flags.writeable = False  # cached: shared by every caller
+    return probe
 
 
 def _floor_frame(bind: PoseBatch) -> Array:
@@ -276,7 +364,13 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
         z_hem=np.array([-0.06, -0.2, tail_chest[2] + 0.08, z_rear]),
         y_hem=np.array([hem + 0.04, hem, hem, hem + 0.02]),
         width=np.array([0.40, 0.46, 0.48, 0.47]),
-        bones={name: bones[name] for name in COSTUME_JOINTS},
+        bones={name: bones[name] for name in COSTUME_JOINTS if name not in SLEEVES},
+        arms=np.array(
+            [
+                [(local(0, f"{side}_{a}"), local(0, f"{side}_{b}")) for a, b in _ARM_BONES]
+                for side in ("l", "r")
+            ]
+        ),
     )
     return layout, frame
 
@@ -376,14 +470,15 @@ def _weights(layout: _Layout, points: Array) -> Array:
     frame); rows sum to 1 and at most four are > 0.
 
     The lion head holds the cloth within RIM_HOLD of its rim (fading smoothly to nothing
-    there); the rest follows the body influences (the dancers' pelvises, chests and thighs,
+    there); the rest follows the body influences (the dancers' hips, chests and thighs,
     and the tail dancer's skull frame) by inverse distance to their bones to the power
     WEIGHT_POWER, scaled by each one's STRENGTH and faded out beyond its ZONE, so the cloth
     follows what is under it and blends smoothly in between. The fourth largest body weight
     is taken off all of them, so that at most three body weights (four with the head's) are
-    > 0 and the weights stay continuous."""
+    > 0 and the weights stay continuous. Past the head's hold, a sleeve takes its share
+    (:func:`_sleeve_shares`) of the cloth beside its arm from the body weights."""
     lion = 1.0 - _smoothstep(_distance(points, layout.bones["lion_head"]), 0.0, RIM_HOLD)
-    bodies = [name for name in COSTUME_JOINTS if name != "lion_head"]
+    bodies = [name for name in COSTUME_JOINTS if name != "lion_head" and name not in SLEEVES]
     d = np.stack([_distance(points, layout.bones[name]) for name in bodies], axis=-1)
     w = np.maximum(d, 1e-4) ** -WEIGHT_POWER
     w *= np.array([STRENGTH.get(name, 1.0) for name in bodies])
@@ -393,10 +488,26 @@ def _weights(layout: _Layout, points: Array) -> Array:
     w /= w.sum(axis=-1, keepdims=True)
     if len(bodies) > 3:
         w = np.maximum(w - np.sort(w, axis=-1)[:, -4:-3], 0.0)
-    w *= ((1.0 - lion) / w.sum(axis=-1))[:, None]
+    sleeves = _sleeve_shares(layout, points)
+    w *= ((1.0 - lion - sleeves.sum(axis=-1)) / w.sum(axis=-1))[:, None]
     out = np.zeros((len(points), len(COSTUME_JOINTS)))
     out[:, COSTUME_JOINTS.index("lion_head")] = lion
     out[:, [COSTUME_JOINTS.index(name) for name in bodies]] = w
+    out[:, [COSTUME_JOINTS.index(name) for name in SLEEVES]] = sleeves
+    return out
+
+
+def _sleeve_shares(layout: _Layout, points: Array) -> Array:
+    """``(P, 2)`` the share of the left and right sleeve in the cloth points ``points (P,
+    3)`` (floor frame, x to the left): up to SLEEVE_SHARE on the cloth near the arm's bones,
+    none within the head's hold on the rim, none across the spine on the other side."""
+    rim = _distance(points, layout.bones["lion_head"])
+    past_rim = _smoothstep(rim, RIM_HOLD, RIM_HOLD + SLEEVE_RIM_GAP)
+    out = np.zeros((len(points), 2))
+    for k, side in enumerate((1.0, -1.0)):
+        near = 1.0 - _smoothstep(_distance(points, layout.arms[k]), SLEEVE_NEAR, SLEEVE_FAR)
+        beside = _smoothstep(side * points[:, 0], 0.08, 0.2)
+        out[:, k] = SLEEVE_SHARE * near * beside * past_rim
     return out
 
 

@@ -15,6 +15,7 @@ from rhycap_live.bench.cloth import (
     GROOVE,
     LIMIT,
     ClothMeter,
+    ClothRun,
     groove_sessions,
     measure_play,
     plays_dir,
@@ -233,17 +234,9 @@ class _Window(ClothMeter):
             super().observe(frame, hits)
 
 
-@pytest.mark.parametrize(
-    ("session", "start"), [("4_latin-brazilian_92", 14.8), ("150_soul_105", 18.0)]
-)
-def test_a_head_dancer_turned_against_his_lion_stays_under_its_flank(
-    session: str, start: float
-) -> None:
-    """Groove sessions at 10 fps where the head dancer lunges turned 18 degrees (and more)
-    against his lion's line: his thigh and hips stay under the flank beside him. The cloth
-    beside his hips and knees rides on frames turned as the lion's line (``hips``,
-    ``thigh``); turned with his pelvis, the flank half a metre out swung across his own
-    thigh, 34 cm (latin, 15.2 s) and 27 cm (soul, 18.4 s) through."""
+def _worst_in(session: str, start: float) -> ClothRun:
+    """The cloth over the Groove session ``session`` (its name's start) at 10 fps, measured
+    from ``start`` for 0.8 s (skips where the excerpt is absent)."""
     found = [p for p in groove_sessions() if p.stem.startswith(session)]
     if not found:
         pytest.skip(f"the Groove MIDI excerpt is not beside the checkout ({GROOVE})")
@@ -254,4 +247,28 @@ def test_a_head_dancer_turned_against_his_lion_stays_under_its_flank(
 
     replay(load_midi(found[0]), default_mapping(), RunOptions(fps=10.0, seconds=start + 0.85), view)
     assert meter.result.frames == 9
-    assert meter.result.worst <= LIMIT, (meter.result.worst, meter.result.where)
+    return meter.result
+
+
+@pytest.mark.parametrize(
+    ("session", "start"), [("4_latin-brazilian_92", 14.8), ("150_soul_105", 18.0)]
+)
+def test_a_head_dancer_turned_against_his_lion_stays_under_its_flank(
+    session: str, start: float
+) -> None:
+    """Groove sessions where the head dancer lunges turned 18 degrees (and more) against
+    his lion's line: his thigh and hips stay under the flank beside him. The cloth beside
+    his hips and knees rides on frames turned as the lion's line (``hips``, ``thigh``);
+    turned with his pelvis, the flank half a metre out swung across his own thigh, 34 cm
+    (latin, 15.2 s) and 27 cm (soul, 18.4 s) through."""
+    run = _worst_in(session, start)
+    assert run.worst <= LIMIT, (run.worst, run.where)
+
+
+def test_an_arm_swung_back_with_the_head_stays_under_the_cloth() -> None:
+    """Groove funk 112 from 16 s: the lion head (and the head dancer's arms, which hold it)
+    turned far against the lion's body, so his left forearm swung back against the flank
+    behind the rim. The sleeve frames push the cloth there out over it; without them the
+    forearm was 13 cm through at 16.4 s."""
+    run = _worst_in("49_funk_112", 16.0)
+    assert run.worst <= LIMIT, (run.worst, run.where)
