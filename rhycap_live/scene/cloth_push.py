@@ -72,7 +72,7 @@ def sleeve_frames(
     # every patch point's blended (3, 4) matrix: one (2R, K) x (K, L * 12) product
     flat = skinning.transpose(1, 0, 2, 3).reshape(k, lions * 12)
     blend = (probe.weights.reshape(sides * r, k) @ flat).reshape(sides, r, lions, 3, 4)
-    blend = blend.transpose(2, 0, 1, 3, 4)  # (L, 2, R, 3, 4)
+    blend = np.ascontiguousarray(blend.transpose(2, 0, 1, 3, 4))  # (L, 2, R, 3, 4)
     p = probe.points
     now = blend[..., 3] + sum(blend[..., i] * p[..., i : i + 1] for i in range(3))  # (L, 2, R, 3)
     rot = np.repeat((line @ probe.line.T)[:, None], sides, axis=1)  # (L, 2, 3, 3)
@@ -85,7 +85,9 @@ def sleeve_frames(
     out_dir = np.sum(share[..., None] * normals, axis=2)
     out_dir /= np.maximum(np.linalg.norm(out_dir, axis=-1, keepdims=True), 1e-12)
     # per arm point: the nearest measured cloth point, how far the point is out past it
-    d2 = np.sum((arms[:, :, :, None] - now[:, :, None]) ** 2, axis=-1)  # (L, 2, Q, R)
+    d2 = np.sum(now**2, axis=-1)[:, :, None] - 2.0 * (
+        arms @ np.swapaxes(now, -1, -2)
+    )  # (L, 2, Q, R)
     d2 = np.where(share[None, :, None] >= MEASURED_SHARE, d2, np.inf)
     near = np.argmin(d2, axis=-1)  # (L, 2, Q)
     at = np.take_along_axis(now, near[..., None], axis=2)
