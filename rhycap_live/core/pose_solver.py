@@ -52,6 +52,10 @@ NECK_UNDER_HEAD = 0.16
 BELT = np.array([[0.16, 0.02, -0.09], [-0.16, 0.02, -0.09]])
 #: Elbow pole directions in the frame of the upper body's heading: out, down, a little back.
 ELBOW_POLES = np.array([[0.7, -1.0, -0.35], [-0.7, -1.0, -0.35]])
+#: ... the head dancer's, who holds the lion head: less out, so his elbows stay inside the
+#: costume sewn to the head's back rim (out as far as the tail dancer's, they came out past
+#: the rim's ends when he raised the head).
+CARRIER_ELBOW_POLES = np.array([[0.35, -1.0, -0.35], [-0.35, -1.0, -0.35]])
 #: How gradually the reach limits come in (``core.reach``): the pelvis sinks over its last
 #: this many metres above the feet's limit, the follower's chest bends over this many
 #: radians, the lion head is held out over this many metres.
@@ -453,7 +457,11 @@ class PoseSolver:
         feet_turn = rot_y(feet_yaw)
         feet_rot = feet_turn @ rot_x(feet_pitch)
         knee_poles = feet_turn @ np.array([0.0, 0.15, 1.0])
-        elbow_poles = np.einsum("nij,kj->nki", rot_y(yaw + 0.35 * az * c.carriers), ELBOW_POLES)
+        elbow_poles = np.einsum(
+            "nij,nkj->nki",
+            rot_y(yaw + 0.35 * az * c.carriers),
+            np.where(c.carriers[:, None, None], CARRIER_ELBOW_POLES, ELBOW_POLES),
+        )
 
         limb_root = np.empty((n, 4, 3))
         parent_rot = np.empty((n, 4, 3, 3))

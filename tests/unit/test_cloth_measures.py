@@ -272,3 +272,12 @@ def test_an_arm_swung_back_with_the_head_stays_under_the_cloth() -> None:
     forearm was 13 cm through at 16.4 s."""
     run = _worst_in("49_funk_112", 16.0)
     assert run.worst <= LIMIT, (run.worst, run.where)
+
+
+def test_the_head_dancers_elbows_stay_inside_when_he_raises_the_head() -> None:
+    """Groove jazz 215 from 10.4 s: the head dancer raises the lion head high. His elbows
+    point out less than the tail dancer's (``CARRIER_ELBOW_POLES``), so they stay inside
+    the costume sewn to the head's back rim; pointing out as far as the tail dancer's,
+    his upper arm came out past the rim's end, 12 cm at 10.8 s."""
+    run = _worst_in("3_jazz-swing_215", 10.4)
+    assert run.worst <= LIMIT, (run.worst, run.where)
