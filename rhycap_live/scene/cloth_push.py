@@ -15,6 +15,7 @@ arm; world metres.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,7 +28,7 @@ MARGIN = 0.012
 #: The farthest a sleeve pushes its cloth out, metres.
 MAX_PUSH = 0.4
 #: Cloth whose share of its sleeve is below this is not where the push is measured (it
-#: would need the push many times over).
+#: would need the push many times over): a probe holds only the cloth at or above it.
 MEASURED_SHARE = 0.25
 
 
@@ -52,6 +53,20 @@ class SleeveProbe:
     inverse_bind: Array
     line: Array
 
+    @functools.cached_property
+    def out(self) -> Array:
+        """``(2, 3)`` each patch's outward direction in the bind pose (its normals' mean by
+        share): the way its sleeve pushes it."""
+        out = np.sum(self.share[..., None] * self.normals, axis=1)
+        return np.asarray(out / np.linalg.norm(out, axis=-1, keepdims=True), np.float64)
+
+    @functools.cached_property
+    def gain(self) -> Array:
+        """``(2, R)`` how far each point moves along its own normal for a push of 1 m: its
+        share, seen along the push (at least 0.3 of it)."""
+        along = np.sum(self.normals * self.out[:, None], axis=-1)
+        return np.asarray(self.share * np.maximum(along, 0.3), np.float64)
+
 
 def sleeve_frames(
     probe: SleeveProbe, matrices: Array, line: Array, arms: Array, radii: Array
@@ -74,28 +89,23 @@ def sleeve_frames(
     blend = (probe.weights.reshape(sides * r, k) @ flat).reshape(sides, r, lions, 3, 4)
     blend = np.ascontiguousarray(blend.transpose(2, 0, 1, 3, 4))  # (L, 2, R, 3, 4)
     p = probe.points
-    now = blend[..., 3] + sum(blend[..., i] * p[..., i : i + 1] for i in range(3))  # (L, 2, R, 3)
+    now = (blend[..., :3] @ p[..., None])[..., 0] + blend[..., 3]  # (L, 2, R, 3)
     rot = np.repeat((line @ probe.line.T)[:, None], sides, axis=1)  # (L, 2, 3, 3)
     w = probe.share / probe.share.sum(axis=-1, keepdims=True)
     c0 = np.sum(w[..., None] * p, axis=1)  # (2, 3)
     c1 = np.sum(w[..., None] * now, axis=2)  # (L, 2, 3)
     shift = c1 - (rot @ c0[..., None])[..., 0]
-    normals = np.swapaxes(rot @ np.swapaxes(probe.normals, -1, -2), -1, -2)  # (L, 2, R, 3)
-    share = probe.share
-    out_dir = np.sum(share[..., None] * normals, axis=2)
-    out_dir /= np.maximum(np.linalg.norm(out_dir, axis=-1, keepdims=True), 1e-12)
-    # per arm point: the nearest measured cloth point, how far the point is out past it
-    d2 = np.sum(now**2, axis=-1)[:, :, None] - 2.0 * (
-        arms @ np.swapaxes(now, -1, -2)
-    )  # (L, 2, Q, R)
-    d2 = np.where(share[None, :, None] >= MEASURED_SHARE, d2, np.inf)
+    # per arm point: the nearest cloth point (|q|^2 - 2 p.q orders them), how far the arm
+    # point is out past it along its normal, and the push that puts it MARGIN under
+    d2 = np.sum(now**2, axis=-1)[:, :, None] - 2.0 * (arms @ np.swapaxes(now, -1, -2))
     near = np.argmin(d2, axis=-1)  # (L, 2, Q)
     at = np.take_along_axis(now, near[..., None], axis=2)
-    n = np.take_along_axis(normals, near[..., None], axis=2)
+    bind_n = probe.normals[np.arange(sides)[None, :, None], near]  # (L, 2, Q, 3) in the bind
+    n = (rot[:, :, None] @ bind_n[..., None])[..., 0]
     depth = np.sum((arms - at) * n, axis=-1) + radii + MARGIN
-    # the cloth point moves by its share of the push, seen along its own normal
-    gain = share[np.arange(2)[:, None], near] * np.maximum(np.sum(out_dir[:, :, None] * n, -1), 0.3)
+    gain = probe.gain[np.arange(sides)[None, :, None], near]
     push = np.clip(np.max(depth / gain, axis=-1), 0.0, MAX_PUSH)  # (L, 2)
+    out_dir = (rot @ probe.out[..., None])[..., 0]
     m = np.zeros((*push.shape, 4, 4))
     m[..., :3, :3] = rot
     m[..., :3, 3] = shift + push[..., None] * out_dir

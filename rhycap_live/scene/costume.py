@@ -210,8 +210,9 @@ def costume_joint_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     dancers are the rows ``heads (L,)`` (each tail dancer is the next row)."""
     h = np.asarray(heads, dtype=np.int_)
     out = _placed_matrices(poses, h)
+    # the lion's line: every placed derived frame (here the tail dancer's skull) turns as it
+    line = out[:, COSTUME_JOINTS.index("tail.skull"), :3, :3]
     arms = _arm_samples(poses, h)
-    line = _between(poses, h)[:, :3, :3]
     out[:, _SLEEVE_COLUMNS] = sleeve_frames(_sleeve_probe(), out, line, arms, _ARM_RADII)
     return out
 
@@ -245,6 +246,10 @@ def _placed_matrices(poses: PoseBatch, h: NDArray[np.int_]) -> Array:
 #: points along the upper arm and as many along the forearm.
 _ARM_POINTS = 5
 _ARM_BONES = (("shoulder", "elbow"), ("elbow", "wrist"))
+_ARM_STARTS, _ARM_ENDS = (
+    np.array([[INDEX[f"{side}_{bone[k]}"] for bone in _ARM_BONES] for side in ("l", "r")])
+    for k in (0, 1)
+)
 _ARM_RADII = np.concatenate(
     [
         np.linspace(seg.radii[0], seg.radii[1], _ARM_POINTS)
@@ -258,16 +263,11 @@ _ARM_RADII = np.concatenate(
 def _arm_samples(poses: PoseBatch, h: NDArray[np.int_]) -> Array:
     """``(L, 2, Q, 3)`` points along the left and right arm of the head dancers ``h``:
     ``_ARM_POINTS`` from shoulder to elbow, as many from elbow to wrist."""
+    start = poses.positions[h][:, _ARM_STARTS]  # (L, 2, 2, 3): side, bone
+    end = poses.positions[h][:, _ARM_ENDS]
     t = np.linspace(0.0, 1.0, _ARM_POINTS)[:, None]
-    sides = []
-    for side in ("l", "r"):
-        parts = []
-        for a, b in _ARM_BONES:
-            pa = poses.positions[h, INDEX[f"{side}_{a}"]][:, None]
-            pb = poses.positions[h, INDEX[f"{side}_{b}"]][:, None]
-            parts.append(pa + t * (pb - pa))
-        sides.append(np.concatenate(parts, axis=1))
-    return np.stack(sides, axis=1)
+    points = start[:, :, :, None] + t * (end - start)[:, :, :, None]  # (L, 2, 2, P, 3)
+    return points.reshape(len(h), 2, 2 * _ARM_POINTS, 3)
 
 
 @functools.cache
