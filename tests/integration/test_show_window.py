@@ -430,9 +430,15 @@ def test_a_slow_renderer_drops_draws_and_live_keeps_time(
     frames = {round(json.loads(line)["t"], 6) for line in trace.read_text().splitlines()
               if '"frame"' in line}  # fmt: skip
     assert len(frames) == summary.frames  # every frame, none skipped
-    # each hit's step starts within a sixteenth and a frame of its arrival, on the run's clock
+    # each hit's step starts within a sixteenth and a frame of its arrival on the run's clock,
+    # or of the end of the step before it where the lion was still in it (the first kick read
+    # late, on a loaded machine, moves the next one back: CI once saw it)
     steps = [json.loads(line) for line in trace.read_text().splitlines() if '"action"' in line]
-    heads = sorted(s["t_start"] for s in steps if s["dancer"] == 0)
+    heads = sorted((s["t_start"], s["t_end"]) for s in steps if s["dancer"] == 0)
     sixteenth = 60.0 / 100.0 / 4.0
+    free = 0.0
     for hit in hits:
-        assert any(0 <= t - hit["t"] <= sixteenth + 1 / 60 + 1e-6 for t in heads), hit
+        ready = max(hit["t"], free)
+        step = [(t, end) for t, end in heads if 0 <= t - ready <= sixteenth + 1 / 60 + 1e-6]
+        assert step, (hit, heads)
+        free = step[0][1]
