@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import server_trouble
 from jack_sender import open_sender
 
 pytestmark = pytest.mark.integration
@@ -41,8 +42,11 @@ def lines(trace: Path) -> list[dict]:
     return [json.loads(line) for line in trace.read_text().splitlines()]
 
 
-def test_hits_arrive_with_their_timing(jack: dict[str, str], midi_api: str, tmp_path: Path) -> None:
+def test_hits_arrive_with_their_timing(
+    jack: dict[str, str], midi_api: str, tmp_path: Path, tmp_path_factory: pytest.TempPathFactory
+) -> None:
     trace = tmp_path / "live.jsonl"
+    trouble = server_trouble(tmp_path_factory)
     show = start_show(jack, "rhy-kit-a", trace, "--seconds", "6", api=midi_api)
     out = open_sender("rhy-kit-a", midi_api)
     # the show says its port's state at its first frame: from then on it polls on time (a
@@ -64,6 +68,15 @@ def test_hits_arrive_with_their_timing(jack: dict[str, str], midi_api: str, tmp_
     assert [h["command"] for h in hits] == ["step", "gesture 1"] * 4
     gaps = [b["t"] - a["t"] for a, b in itertools.pairwise(hits)]
     sent_gaps = [b - a for a, b in itertools.pairwise(sent)]
+    off = max(abs(got - want) for got, want in zip(gaps, sent_gaps, strict=True))
+    late_cycles = server_trouble(tmp_path_factory) - trouble
+    if midi_api == "jack" and late_cycles and off >= 0.01:
+        # a cycle the dummy server ran late delivers its MIDI a cycle or more late: the
+        # server's time, not the show's stamp (CI once: 13 ms, with 32 late cycles logged)
+        pytest.xfail(
+            f"the JACK server logged {late_cycles} late cycles while the hits were sent: "
+            f"hit gaps off by up to {1000 * off:.1f} ms"
+        )
     for k, (got, want) in enumerate(zip(gaps, sent_gaps, strict=True)):
         assert got == pytest.approx(want, abs=0.01), (k, gaps, sent_gaps)  # on arrival
     actions = [line for line in lines(trace) if line["type"] == "action"]
