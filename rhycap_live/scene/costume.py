@@ -209,19 +209,18 @@ def costume_joint_matrices(poses: PoseBatch, heads: NDArray[np.int_]) -> Array:
     """``(L, K, 4, 4)`` world transforms of the ``COSTUME_JOINTS`` of the lions whose head
     dancers are the rows ``heads (L,)`` (each tail dancer is the next row)."""
     h = np.asarray(heads, dtype=np.int_)
-    out = _placed_matrices(poses, h)
-    # the lion's line: every placed derived frame (here the tail dancer's skull) turns as it
-    line = out[:, COSTUME_JOINTS.index("tail.skull"), :3, :3]
+    line = _between(poses, h)
+    out = _placed_matrices(poses, h, line)
     arms = _arm_samples(poses, h)
-    out[:, _SLEEVE_COLUMNS] = sleeve_frames(_sleeve_probe(), out, line, arms, _ARM_RADII)
+    out[:, _SLEEVE_COLUMNS] = sleeve_frames(_sleeve_probe(), out, line[:, :3, :3], arms, _ARM_RADII)
     return out
 
 
-def _placed_matrices(poses: PoseBatch, h: NDArray[np.int_]) -> Array:
+def _placed_matrices(poses: PoseBatch, h: NDArray[np.int_], line: Array) -> Array:
     """``(L, K, 4, 4)`` the influences' world transforms but the sleeves' (identity): the
-    lion head, the dancers' joints, the frames placed at their joints."""
+    lion head, the dancers' joints, the frames placed at their joints and turned as the
+    lion's ``line (L, 4, 4)`` (:func:`_between`)."""
     out = np.repeat(np.eye(4)[None, None], len(h), axis=0).repeat(len(COSTUME_JOINTS), axis=1)
-    line = _between(poses, h)
     for k, name in enumerate(COSTUME_JOINTS):
         if name == "lion_head":
             out[:, k] = head_matrices(poses, h)
@@ -277,8 +276,9 @@ def _sleeve_probe() -> SleeveProbe:
     the same, as the frames are motions from there."""
     bind = bind_pose()
     layout, frame = _layout(bind)
-    u = _rows(layout, ROWS)[:, None] * np.ones((1, COLUMNS))
-    v = np.ones((ROWS, 1)) * np.linspace(-1.0, 1.0, COLUMNS)[None, :]
+    one = np.array([0])
+    line = _between(bind, one)
+    u, v = _grid(layout)
     local = _sheet(layout, u, v).reshape(-1, 3)
     dense = _weights(layout, local)
     share = dense[:, _SLEEVE_COLUMNS].T  # (2, P)
@@ -294,8 +294,8 @@ def _sleeve_probe() -> SleeveProbe:
         normals=normals[keep] @ frame[:3, :3].T,
         weights=rest,
         share=np.take_along_axis(share, keep, axis=1),
-        inverse_bind=np.linalg.inv(_placed_matrices(bind, np.array([0]))[0]),
-        line=_between(bind, np.array([0]))[0, :3, :3],
+        inverse_bind=np.linalg.inv(_placed_matrices(bind, one, line)[0]),
+        line=line[0, :3, :3],
     )
     for a in vars(probe).values():
         a.flags.writeable = False  # cached: shared by every caller
@@ -687,8 +687,7 @@ def costume_model(palette: LionPalette, bind: PoseBatch | None = None) -> Skinne
     ``bind`` (rows 0 and 1: the head and tail dancer of one lion; default :func:`bind_pose`)."""
     pose = bind if bind is not None else bind_pose()
     layout, frame = _layout(pose)
-    u = _rows(layout, ROWS)[:, None] * np.ones((1, COLUMNS))
-    v = np.ones((ROWS, 1)) * np.linspace(-1.0, 1.0, COLUMNS)[None, :]
+    u, v = _grid(layout)
     grid = _sheet(layout, u, v)
     # rows run to the tail, columns from left to right: d/du x d/dv points out of the body
     cloth = surface(grid, _colour_sheet(palette, u, v))
@@ -721,6 +720,14 @@ def costume_model(palette: LionPalette, bind: PoseBatch | None = None) -> Skinne
         influences=order.astype(np.uint16),
         inverse_bind=np.linalg.inv(bind_matrices),
     )
+
+
+def _grid(layout: _Layout) -> tuple[Array, Array]:
+    """``(u, v)``, ``(ROWS, COLUMNS)`` each: the sheet's grid, rows evenly spaced along the
+    spine, columns evenly across from the left hem to the right."""
+    u = _rows(layout, ROWS)[:, None] * np.ones((1, COLUMNS))
+    v = np.ones((ROWS, 1)) * np.linspace(-1.0, 1.0, COLUMNS)[None, :]
+    return u, v
 
 
 def _rows(layout: _Layout, count: int, start: float = 0.0, end: float = 1.0) -> Array:
