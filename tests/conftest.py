@@ -69,6 +69,18 @@ def server_trouble(factory: pytest.TempPathFactory) -> int:
     return sum(1 for line in text.splitlines() if "XRun" in line or "error" in line)
 
 
+def xfail_if_jack_ran_late(
+    factory: pytest.TempPathFactory, before: int, failed: bool, during: str, numbers: str
+) -> None:
+    """Mark the test xfail, with its ``numbers``, where its measurement ``failed`` while the
+    ``jack`` fixture's server logged late cycles since it had logged ``before``
+    (:func:`server_trouble`): what such a server carries comes late or is dropped, which is
+    the loaded machine's doing, said, not hidden. A failure with a quiet server still fails."""
+    late = server_trouble(factory) - before
+    if late and failed:
+        pytest.xfail(f"the JACK server logged {late} late cycles {during}: {numbers}")
+
+
 _GL_PROBE = (
     "import pyglet; pyglet.options['headless'] = True; import pyglet.window; "
     "pyglet.window.Window(16, 16, visible=False).close()"

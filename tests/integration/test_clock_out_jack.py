@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import _missing, server_trouble
+from conftest import _missing, server_trouble, xfail_if_jack_ran_late
 from jack_sender import open_sender
 
 from rhycap_live.formats.smf import load_midi
@@ -184,9 +184,8 @@ def test_clock_follows_the_tempo_and_a_tap_with_jitter_under_a_millisecond(
     assert len(before) > 100 and len(after) > 100
     # 24 clocks a quarter at each tempo, and the jitter at the receiver against the ideal
     # period, measured on the receiver's frame clock
-    late_cycles = server_trouble(tmp_path_factory) - trouble
-    check_clock(before, slow, late_cycles)
-    check_clock(after, fast, late_cycles)
+    check_clock(before, slow, tmp_path_factory, trouble)
+    check_clock(after, fast, tmp_path_factory, trouble)
 
 
 def tempo_change(t: np.ndarray, dt: np.ndarray, threshold: float) -> float:
@@ -204,25 +203,27 @@ def tempo_change(t: np.ndarray, dt: np.ndarray, threshold: float) -> float:
 
 
 def check_clock(
-    intervals: np.ndarray, period: float, late_cycles: int, p99_ms: float | None = 1.0
+    intervals: np.ndarray,
+    period: float,
+    factory: pytest.TempPathFactory,
+    trouble: int,
+    p99_ms: float | None = 1.0,
 ) -> None:
     """24 clocks a quarter (``intervals`` average ``period`` within 1%, measured in the
     receiver's frames) and the jitter p99 (|interval - period|) under ``p99_ms``.
 
-    Where the dummy server logged ``late_cycles`` during the measurement (XRun, missed
-    deadlines: a loaded machine) and a bound is missed, its frame clock did not keep real
-    time, so what the receiver measured on it is not the clock out's: the test is marked
-    xfail with the numbers, said, not hidden."""
+    Where the dummy server logged late cycles since ``trouble`` (XRun, missed deadlines: a
+    loaded machine) and a bound is missed, its frame clock did not keep real time, so what
+    the receiver measured on it is not the clock out's (``xfail_if_jack_ran_late``)."""
     jitter = np.abs(intervals - period) * 1000.0
     rate = float(np.mean(intervals) / period)
     p50, p99, top = np.percentile(jitter, [50, 99, 100])
     ok = abs(rate - 1.0) < 1e-2 and (p99_ms is None or p99 < p99_ms)
-    if late_cycles and not ok:
-        pytest.xfail(
-            f"the JACK server logged {late_cycles} late cycles during the measurement: its "
-            f"frame clock is not real time (interval / ideal {rate:.4f}, jitter p50 "
-            f"{p50:.3f} p99 {p99:.3f} max {top:.3f} ms)"
-        )
+    xfail_if_jack_ran_late(
+        factory, trouble, not ok, "during the measurement",
+        f"its frame clock is not real time (interval / ideal {rate:.4f}, jitter p50 "
+        f"{p50:.3f} p99 {p99:.3f} max {top:.3f} ms)",
+    )  # fmt: skip
     assert rate == pytest.approx(1.0, abs=1e-2), (rate, p50, p99, top)
     assert p99_ms is None or p99 < p99_ms, (rate, p50, p99, top)
 
@@ -256,7 +257,7 @@ def test_a_receiver_that_goes_away_is_reported_and_clocked_again(
     assert again.messages[-1] == (0xFC,)
     _, dt = again.intervals()
     assert len(dt) > 24
-    check_clock(dt, 60.0 / (24 * 120.0), server_trouble(tmp_path_factory) - trouble)
+    check_clock(dt, 60.0 / (24 * 120.0), tmp_path_factory, trouble)
 
 
 def test_the_python_rtmidi_sender_clocks_on_jack_periods(
@@ -286,7 +287,7 @@ def test_the_python_rtmidi_sender_clocks_on_jack_periods(
     on_periods = np.round(dt * RATE) % 64
     assert np.mean(on_periods == 0) > 0.9  # whole periods apart: quantised by JACK
     # under a period, not under a millisecond: the period quantises it
-    check_clock(dt, period, server_trouble(tmp_path_factory) - trouble, 1000.0 * 64 / RATE)
+    check_clock(dt, period, tmp_path_factory, trouble, 1000.0 * 64 / RATE)
 
 
 def test_a_replay_in_the_window_clocks_the_recordings_tempo(
@@ -316,7 +317,7 @@ def test_a_replay_in_the_window_clocks_the_recordings_tempo(
     assert got.messages[-1] == (0xFC,)
     _, dt = got.intervals()
     assert len(dt) > 96  # a bar at least: the window takes a while to start here
-    check_clock(dt, 60.0 / (24 * bpm), server_trouble(tmp_path_factory) - trouble)
+    check_clock(dt, 60.0 / (24 * bpm), tmp_path_factory, trouble)
 
 
 def test_a_headless_replay_refuses_a_clock(tmp_path: Path) -> None:

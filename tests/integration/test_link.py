@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import server_trouble
+from conftest import server_trouble, xfail_if_jack_ran_late
 from jack_sender import open_sender
 
 from rhycap_live.formats.play import load_play
@@ -338,11 +338,11 @@ def test_clock_out_sends_the_sessions_beat_as_midi_clock(
     within = sum(abs(x) < 0.003 for x in offsets) / len(offsets)
     print(f"\n{len(offsets)} pulses: {1e3 * offsets[0]:.3f} .. {1e3 * offsets[-1]:.3f} ms off the "
           f"peer's grid, median {1e3 * median:.3f}, {100 * within:.0f}% within 3 ms")  # fmt: skip
-    late_cycles = server_trouble(tmp_path_factory) - trouble
-    if late_cycles and not (0.0 <= median < 0.002 and within >= 0.9):
-        # a loaded machine: the dummy server ran cycles late, and the pulses were stamped
-        # in a callback it ran late (the clock out's own jitter: test_clock_out_jack.py)
-        pytest.xfail(f"the JACK server logged {late_cycles} late cycles while the pulses "
-                     f"were heard (median {1e3 * median:.3f} ms off, {100 * within:.0f}% "
-                     "within 3 ms)")  # fmt: skip
+    # a loaded machine: the dummy server ran cycles late, and the pulses were stamped in a
+    # callback it ran late (the clock out's own jitter: test_clock_out_jack.py)
+    xfail_if_jack_ran_late(
+        tmp_path_factory, trouble, not (0.0 <= median < 0.002 and within >= 0.9),
+        "while the pulses were heard",
+        f"median {1e3 * median:.3f} ms off, {100 * within:.0f}% within 3 ms",
+    )  # fmt: skip
     assert 0.0 <= median < 0.002 and within >= 0.9

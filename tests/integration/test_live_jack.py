@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from conftest import server_trouble
+from conftest import server_trouble, xfail_if_jack_ran_late
 from jack_sender import open_sender
 
 pytestmark = pytest.mark.integration
@@ -69,14 +69,12 @@ def test_hits_arrive_with_their_timing(
     gaps = [b["t"] - a["t"] for a, b in itertools.pairwise(hits)]
     sent_gaps = [b - a for a, b in itertools.pairwise(sent)]
     off = max(abs(got - want) for got, want in zip(gaps, sent_gaps, strict=True))
-    late_cycles = server_trouble(tmp_path_factory) - trouble
-    if midi_api == "jack" and late_cycles and off >= 0.01:
-        # a cycle the dummy server ran late delivers its MIDI a cycle or more late: the
-        # server's time, not the show's stamp (CI once: 13 ms, with 32 late cycles logged)
-        pytest.xfail(
-            f"the JACK server logged {late_cycles} late cycles while the hits were sent: "
-            f"hit gaps off by up to {1000 * off:.1f} ms"
-        )
+    # a cycle the dummy server ran late delivers its MIDI a cycle or more late: the
+    # server's time, not the show's stamp (CI once: 13 ms, with 32 late cycles logged)
+    xfail_if_jack_ran_late(
+        tmp_path_factory, trouble, midi_api == "jack" and off >= 0.01,
+        "while the hits were sent", f"hit gaps off by up to {1000 * off:.1f} ms",
+    )  # fmt: skip
     for k, (got, want) in enumerate(zip(gaps, sent_gaps, strict=True)):
         assert got == pytest.approx(want, abs=0.01), (k, gaps, sent_gaps)  # on arrival
     actions = [line for line in lines(trace) if line["type"] == "action"]

@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import pytest
-from conftest import server_trouble
+from conftest import server_trouble, xfail_if_jack_ran_late
 
 rtmidi = pytest.importorskip("rtmidi")
 
@@ -33,16 +33,14 @@ def test_bench_live_small(
     monkeypatch.setattr(live, "QUICK_RECEIVER_HITS", 200)
     trouble = server_trouble(tmp_path_factory)
     res = live.bench_live(quick=True, lions=1)
-    late_cycles = server_trouble(tmp_path_factory) - trouble
-    assert res["available"] and res["api"] == "jack"
     lost = [run["lost"] + run["strays"] for run in res["latency"]] + [res["show_loss"]["lost"]]
-    if late_cycles and any(lost):
-        # a cycle the dummy server ran late can drop what a client had not read in it: JACK's
-        # loss on a loaded machine, not ours (CI under load once lost 1 of 60 kicks)
-        pytest.xfail(
-            f"the JACK server logged {late_cycles} late cycles during the benchmark and "
-            f"{sum(lost)} messages were lost or strayed (latency runs, show): {lost}"
-        )
+    # a cycle the dummy server ran late can drop what a client had not read in it: JACK's
+    # loss on a loaded machine, not ours (CI under load once lost 1 of 60 kicks)
+    xfail_if_jack_ran_late(
+        tmp_path_factory, trouble, any(lost), "during the benchmark",
+        f"{sum(lost)} messages lost or strayed (latency runs, show): {lost}",
+    )  # fmt: skip
+    assert res["available"] and res["api"] == "jack"
     assert [run["fps"] for run in res["latency"]] == [60.0, 120.0]
     for run in res["latency"]:
         assert set(run) >= LATENCY_KEYS
