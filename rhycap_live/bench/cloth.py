@@ -140,11 +140,11 @@ def measure_all(fps: float = 60.0, seconds: float | None = None) -> Iterator[Clo
         yield measure_session(path, fps, seconds)
 
 
-def measure_sharp_turn() -> ClothRun:
+def measure_sharp_turn(steps: int = 13, degrees: float = 120.0) -> ClothRun:
     """The cloth over :func:`sharp_turn` (``worst_t`` and ``folded_t`` are the head
     dancer's turn there, radians, not a time)."""
-    meter = ClothMeter("sharp turn (head dancer 0..120 deg both ways, tail still)")
-    for angle, poses in sharp_turn():
+    meter = ClothMeter(f"sharp turn (head dancer 0..{degrees:g} deg both ways, tail still)")
+    for angle, poses in sharp_turn(steps, degrees):
         meter.observe(Frame(angle, poses, np.zeros((2, 2)), ()))
     return meter.result
 

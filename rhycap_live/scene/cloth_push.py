@@ -1,8 +1,10 @@
-"""The cloth beside the head dancer's arms, pushed out by them: the costume's sleeve frames.
+"""The cloth beside the head dancer's arms, pushed out by the arms under it: the costume's
+sleeve frames.
 
 The head dancer holds the lion head, so his arms turn with it. When the head turns against
 the lion's body, an elbow swings back against the flank behind the rim, which follows the
-body; skinned only to the bones it would let the arm through. A sleeve frame is a derived
+body; skinned only to the bones it would let the arm through. The tail dancer's hands hold
+the head dancer's waist under the same flank, and push it too. A sleeve frame is a derived
 influence of the costume (``costume.SLEEVES``): the cloth there takes a share of it, and it
 moves as that cloth moves (where the patch's skinned points go, turned as the lion), pushed out
 along the patch's outward normal just as far as the arm needs to stay under the cloth. A
@@ -75,7 +77,7 @@ def sleeve_frames(
 
     ``matrices (L, K, 4, 4)``: the influences' world transforms (the sleeves' own columns
     unused); ``line (L, 3, 3)``: the lion's line's rotation (``costume._between``); ``arms
-    (L, 2, Q, 3)``: points along the head dancer's left and right arm; ``radii (Q,)``: the
+    (L, 2, Q, 3)``: points along the arms under the left and right sleeve; ``radii (Q,)``: the
     arm's radius at each. Each frame turns as the lion's line turned from the bind pose and
     goes where its patch's skinned points went (their centroid, by share), then out along
     the patch's outward normal just as far as puts every arm point measured against it

@@ -63,7 +63,8 @@ COSTUME_JOINTS: tuple[str, ...] = (
 #: the flank across his own thigh). The ``hips`` frames are at a dancer's pelvis; the
 #: ``thigh`` frames on his knees (the skirt goes out with a knee in a wide stance); the
 #: ``tail.skull`` frame at the tail dancer's skull (the cloth over and beside his head goes
-#: where his head goes when the head dancer turns and he lags aside, without nodding with it).
+#: where his head goes when the head dancer turns and he lags aside, without nodding with it;
+#: it alone also turns a share, ``SKULL_TURN``, of the head dancer's turn against the line).
 DERIVED_JOINTS: tuple[str, ...] = (
     "head.hips",
     "tail.hips",
@@ -75,8 +76,8 @@ DERIVED_JOINTS: tuple[str, ...] = (
     "head.l_sleeve",
     "head.r_sleeve",
 )
-#: The cloth beside the head dancer's arms follows these, pushed out by the arms
-#: (``scene.cloth_push``): the left one, then the right.
+#: The cloth beside the head dancer's arms follows these, pushed out by his arms and the
+#: tail dancer's forearms (``scene.cloth_push``): the left one, then the right.
 SLEEVES: tuple[str, ...] = ("head.l_sleeve", "head.r_sleeve")
 _SLEEVE_COLUMNS = [COSTUME_JOINTS.index(name) for name in SLEEVES]
 _DERIVED_COLUMNS = [COSTUME_JOINTS.index(name) for name in DERIVED_JOINTS]
@@ -84,6 +85,11 @@ _DERIVED_COLUMNS = [COSTUME_JOINTS.index(name) for name in DERIVED_JOINTS]
 _DERIVED_AT = {"hips": "pelvis", "l_thigh": "l_knee", "r_thigh": "r_knee"}
 #: Which dancer of a lion a role is (its row after the head dancer's).
 _ROLE_ROW = {"head": 0, "tail": 1}
+#: The share of the head dancer's turn against his lion (his chest's, about the lion's up)
+#: that the ``tail.skull`` frame takes: the cloth from the head's rim, which turns with him,
+#: to the body, which does not, twists along its length instead of all at the rim (linear
+#: blending of frames 90 degrees apart folded it there, and let his arms through).
+SKULL_TURN = 0.5
 
 #: Grid of the sheet: rows along the body, columns across (odd: a column on the spine).
 ROWS = 30
@@ -112,6 +118,10 @@ RIM_HOLD = 0.18
 SLEEVE_SHARE = 0.8
 SLEEVE_NEAR, SLEEVE_FAR = 0.2, 0.55
 SLEEVE_RIM_GAP = 0.08
+#: The cloth over the tail dancer's forearm on the side (his hands at the head dancer's
+#: waist) takes this share of the most of a sleeve, from NEAR to FAR metres of it.
+TAIL_FOREARM_SHARE = 0.7
+TAIL_FOREARM_NEAR, TAIL_FOREARM_FAR = 0.1, 0.3
 WEIGHT_POWER = 4.0
 #: How strongly an influence draws the cloth, against the others' inverse distance weights
 #: (1 if not listed): the thighs only a little (a skirt, not trousers), the tail dancer's
@@ -163,6 +173,7 @@ class _Layout:
     width: Array  # (Q,) half width
     bones: dict[str, Array]  # per influence, (S, 2, 3) the segments the cloth is weighted by
     arms: Array  # (2, 2, 2, 3) the head dancer's left and right upper arm and forearm
+    tail_forearms: Array  # (2, 1, 2, 3) the tail dancer's left and right forearm
 
 
 def _smoothstep(x: Array, lo: float, hi: float) -> Array:
@@ -234,6 +245,8 @@ def _placed_matrices(poses: PoseBatch, h: NDArray[np.int_], line: Array) -> Arra
             continue
         out[:, k] = line
         if part == "skull":
+            turn = SKULL_TURN * _turn_against(line, poses.world[h, INDEX["chest"]])
+            out[:, k, :3, :3] = line[:, :3, :3] @ _about_y(turn)
             skull = poses.world[r, INDEX["head"]] @ SKULL
             out[:, k, :3, 3] = poses.positions[r, INDEX["head"]] + skull
         else:
@@ -241,8 +254,27 @@ def _placed_matrices(poses: PoseBatch, h: NDArray[np.int_], line: Array) -> Arra
     return out
 
 
+def _turn_against(line: Array, bone: Array) -> Array:
+    """``(L,)`` how far the rotations ``bone (L, 3, 3)`` are turned against the frames ``line
+    (L, 4, 4)`` about the line's y (radians, to the left > 0)."""
+    rel = np.swapaxes(line[:, :3, :3], -1, -2) @ bone
+    return np.asarray(np.arctan2(rel[:, 0, 2] - rel[:, 2, 0], rel[:, 0, 0] + rel[:, 2, 2]))
+
+
+def _about_y(angle: Array) -> Array:
+    """``(L, 3, 3)`` rotations by ``angle (L,)`` radians about y."""
+    c, s = np.cos(angle), np.sin(angle)
+    m = np.zeros((len(angle), 3, 3))
+    m[:, 0, 0] = m[:, 2, 2] = c
+    m[:, 0, 2] = s
+    m[:, 2, 0] = -s
+    m[:, 1, 1] = 1.0
+    return m
+
+
 #: Where the sleeves' push is measured along each of the head dancer's arms: this many
-#: points along the upper arm and as many along the forearm.
+#: points along the upper arm and as many along the forearm; and as many along the tail
+#: dancer's forearm on that side (his hands hold the head dancer's waist, under the flank).
 _ARM_POINTS = 5
 _ARM_BONES = (("shoulder", "elbow"), ("elbow", "wrist"))
 _ARM_STARTS, _ARM_ENDS = (
@@ -252,7 +284,7 @@ _ARM_STARTS, _ARM_ENDS = (
 _ARM_RADII = np.concatenate(
     [
         np.linspace(seg.radii[0], seg.radii[1], _ARM_POINTS)
-        for name in ("l_upper_arm", "l_forearm")
+        for name in ("l_upper_arm", "l_forearm", "l_forearm")
         for seg in SEGMENTS
         if seg.name == name
     ]
@@ -260,13 +292,19 @@ _ARM_RADII = np.concatenate(
 
 
 def _arm_samples(poses: PoseBatch, h: NDArray[np.int_]) -> Array:
-    """``(L, 2, Q, 3)`` points along the left and right arm of the head dancers ``h``:
-    ``_ARM_POINTS`` from shoulder to elbow, as many from elbow to wrist."""
-    start = poses.positions[h][:, _ARM_STARTS]  # (L, 2, 2, 3): side, bone
-    end = poses.positions[h][:, _ARM_ENDS]
+    """``(L, 2, Q, 3)`` points along the left and right arms under the sleeves of the lions
+    whose head dancers are ``h``: ``_ARM_POINTS`` from the head dancer's shoulder to his
+    elbow, as many from his elbow to his wrist, as many from the tail dancer's elbow to his
+    wrist."""
+    start = np.concatenate(
+        [poses.positions[h][:, _ARM_STARTS], poses.positions[h + 1][:, _ARM_STARTS[:, 1:]]], axis=2
+    )
+    end = np.concatenate(
+        [poses.positions[h][:, _ARM_ENDS], poses.positions[h + 1][:, _ARM_ENDS[:, 1:]]], axis=2
+    )
     t = np.linspace(0.0, 1.0, _ARM_POINTS)[:, None]
-    points = start[:, :, :, None] + t * (end - start)[:, :, :, None]  # (L, 2, 2, P, 3)
-    return points.reshape(len(h), 2, 2 * _ARM_POINTS, 3)
+    points = start[:, :, :, None] + t * (end - start)[:, :, :, None]  # (L, 2, 3, P, 3)
+    return points.reshape(len(h), 2, 3 * _ARM_POINTS, 3)
 
 
 @functools.cache
@@ -370,6 +408,9 @@ def _layout(bind: PoseBatch) -> tuple[_Layout, Array]:
                 [(local(0, f"{side}_{a}"), local(0, f"{side}_{b}")) for a, b in _ARM_BONES]
                 for side in ("l", "r")
             ]
+        ),
+        tail_forearms=np.array(
+            [[(local(1, f"{side}_elbow"), local(1, f"{side}_wrist"))] for side in ("l", "r")]
         ),
     )
     return layout, frame
@@ -499,13 +540,17 @@ def _weights(layout: _Layout, points: Array) -> Array:
 
 def _sleeve_shares(layout: _Layout, points: Array) -> Array:
     """``(P, 2)`` the share of the left and right sleeve in the cloth points ``points (P,
-    3)`` (floor frame, x to the left): up to SLEEVE_SHARE on the cloth near the arm's bones,
+    3)`` (floor frame, x to the left): up to SLEEVE_SHARE on the cloth near the head
+    dancer's arm's bones (and TAIL_FOREARM_SHARE of it near the tail dancer's forearm's),
     none within the head's hold on the rim, none across the spine on the other side."""
     rim = _distance(points, layout.bones["lion_head"])
     past_rim = _smoothstep(rim, RIM_HOLD, RIM_HOLD + SLEEVE_RIM_GAP)
     out = np.zeros((len(points), 2))
     for k, side in enumerate((1.0, -1.0)):
         near = 1.0 - _smoothstep(_distance(points, layout.arms[k]), SLEEVE_NEAR, SLEEVE_FAR)
+        tail = _distance(points, layout.tail_forearms[k])
+        tail_near = 1.0 - _smoothstep(tail, TAIL_FOREARM_NEAR, TAIL_FOREARM_FAR)
+        near = np.maximum(near, TAIL_FOREARM_SHARE * tail_near)
         beside = _smoothstep(side * points[:, 0], 0.08, 0.2)
         out[:, k] = SLEEVE_SHARE * near * beside * past_rim
     return out

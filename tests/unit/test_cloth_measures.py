@@ -4,13 +4,13 @@ whose answers are known, at rest, on a calm play and on a sharp turn on the spot
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import pytest
 from numpy.typing import NDArray
 
-from rhycap_live.app import RunOptions, Show, replay
+from rhycap_live.app import RunOptions, Show, replay, run_plays
 from rhycap_live.bench.cloth import (
     GROOVE,
     LIMIT,
@@ -18,6 +18,7 @@ from rhycap_live.bench.cloth import (
     ClothRun,
     groove_sessions,
     measure_play,
+    measure_sharp_turn,
     plays_dir,
     sharp_turn,
 )
@@ -125,6 +126,17 @@ def test_a_calm_play_keeps_the_dancers_inside() -> None:
     """The Sneaking Lion at 10 fps: no dancer through the cloth by more than 1 cm."""
     run = measure_play(plays_dir() / "sneaking_lion.toml", 10.0)
     assert run.frames > 100
+    assert run.worst <= LIMIT, (run.worst, run.where, run.worst_t)
+
+
+def test_a_head_dancer_turned_far_on_the_spot_keeps_both_dancers_inside() -> None:
+    """The head dancer (and the lion head) turned on the spot up to 110 degrees either way,
+    the tail dancer still: no dancer through the cloth by more than 1 cm. The frame over the
+    tail dancer's skull takes half the turn (``costume.SKULL_TURN``), so the cloth twists
+    from the rim to him; turned as the lion's line, the cloth behind the rim swung across
+    him, 45 cm through at 90 degrees."""
+    run = measure_sharp_turn(12, 110.0)
+    assert run.frames == 24
     assert run.worst <= LIMIT, (run.worst, run.where, run.worst_t)
 
 
@@ -240,12 +252,22 @@ def _worst_in(session: str, start: float) -> ClothRun:
     found = [p for p in groove_sessions() if p.stem.startswith(session)]
     if not found:
         pytest.skip(f"the Groove MIDI excerpt is not beside the checkout ({GROOVE})")
-    meter = _Window(session, start, start + 0.8)
+    recording = load_midi(found[0])
+    return _metered_window(
+        session, start, lambda options, view: replay(recording, default_mapping(), options, view)
+    )
+
+
+def _metered_window(
+    name: str, start: float, run: Callable[[RunOptions, Callable[[Show], ClothMeter]], object]
+) -> ClothRun:
+    """The cloth over ``run(options, view)`` at 10 fps, measured from ``start`` for 0.8 s."""
+    meter = _Window(name, start, start + 0.8)
 
     def view(show: Show) -> ClothMeter:
         return meter
 
-    replay(load_midi(found[0]), default_mapping(), RunOptions(fps=10.0, seconds=start + 0.85), view)
+    run(RunOptions(fps=10.0, seconds=start + 0.85), view)
     assert meter.result.frames == 9
     return meter.result
 
@@ -281,3 +303,25 @@ def test_the_head_dancers_elbows_stay_inside_when_he_raises_the_head() -> None:
     his upper arm came out past the rim's end, 12 cm at 10.8 s."""
     run = _worst_in("3_jazz-swing_215", 10.4)
     assert run.worst <= LIMIT, (run.worst, run.where)
+
+
+@pytest.mark.parametrize("start", [16.0, 18.8])
+def test_a_head_turned_square_to_its_lion_keeps_the_arms_inside(start: float) -> None:
+    """Groove breakbeat 170 from 16 s: the head dancer (and the lion head he holds) turned
+    about 90 degrees against his lion. The cloth from the head's rim twists to the tail
+    dancer's skull, whose frame takes half the turn (``costume.SKULL_TURN``); turned as the
+    lion's line, it twisted all at the rim and his upper arm was 16 cm through at 19.2 s."""
+    run = _worst_in("81_dance-breakbeat_170", start)
+    assert run.worst <= LIMIT, (run.worst, run.where, run.worst_t)
+
+
+def test_the_tail_dancers_hands_stay_under_the_flank_when_the_head_turns() -> None:
+    """The Lion Awakes from 6 s: the head dancer turns 67 degrees against his lion and the
+    cloth behind the rim twists with him (``costume.SKULL_TURN``), over the tail dancer's
+    hands at his waist. The cloth over those hands rides on the sleeve on that side, which
+    they push out too; without that push his right forearm was 2.2 cm through at 6.6 s."""
+    play = load_play(plays_dir() / "lion_awakes.toml")
+    run = _metered_window(
+        "lion_awakes", 6.0, lambda options, view: run_plays([play], options, view)
+    )
+    assert run.worst <= LIMIT, (run.worst, run.where, run.worst_t)
