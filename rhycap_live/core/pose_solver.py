@@ -24,7 +24,7 @@ from . import fk, ik
 from . import keypose as kp
 from .accent import TAIL_BEND_MAX, accented_bend
 from .body import INDEX, LIMBS, Body
-from .face import CHANNELS
+from .face import CHANNELS, smoothstep
 from .posers import MIN_PELVIS
 from .reach import (
     REACH,
@@ -48,6 +48,12 @@ HANDLES = np.array([[0.19, -0.06, -0.10], [-0.19, -0.06, -0.10]])
 #: through the top of the shell (``scene.lion_head``). The bundled plays and the Groove
 #: sessions hold it under 0.14; a head held low and drawn in would put it at 0.27.
 NECK_UNDER_HEAD = 0.16
+#: With the lion head held far out in front, his neck this far behind its centre along its
+#: own z (metres, from the first to the second), the shell comes down to its back rim (0.14 m
+#: up its frame at 0.53 m back): he ducks his own head forward, by up to DUCK radians, so his
+#: skull goes into the shell and under the rim instead of out through the cloth sewn to it.
+NECK_BEHIND_HEAD = (0.3, 0.5)
+DUCK = 0.5
 #: Where the tail dancer's hands hold the head dancer's belt, in his pelvis frame.
 BELT = np.array([[0.16, 0.02, -0.09], [-0.16, 0.02, -0.09]])
 #: Elbow pole directions in the frame of the upper body's heading: out, down, a little back.
@@ -490,7 +496,9 @@ class PoseSolver:
         local = np.empty((n, len(off), 3, 3))
         local[:, INDEX["pelvis"]] = pelvis_rot
         local[:, INDEX["chest"]] = chest_local
-        local[:, INDEX["head"]] = head_local
+        behind = -np.einsum("ni,ni->n", neck - head_centre, head_rot[:, :, 2])
+        duck = np.where(c.carriers, DUCK * smoothstep(behind, *NECK_BEHIND_HEAD), 0.0)
+        local[:, INDEX["head"]] = head_local @ rot_x(duck)
         root_local = sol.root_local.reshape(n, 4, 3, 3)
         hinge = sol.hinge_rot.reshape(n, 4, 3, 3)
         end_local = sol.end_local.reshape(n, 4, 3, 3)

@@ -325,3 +325,16 @@ def test_the_tail_dancers_hands_stay_under_the_flank_when_the_head_turns() -> No
         "lion_awakes", 6.0, lambda options, view: run_plays([play], options, view)
     )
     assert run.worst <= LIMIT, (run.worst, run.where, run.worst_t)
+
+
+@pytest.mark.parametrize(("session", "start"), [("104_pop_132", 11.3), ("91_neworleans", 10.4)])
+def test_a_head_dancer_ducks_under_the_rim_of_a_head_held_far_out(
+    session: str, start: float
+) -> None:
+    """Groove pop 132 from 11.3 s and neworleans 93 from 10.4 s: the lion head held far out
+    in front, the head dancer's neck about half a metre behind its centre, where the shell
+    has come down to its back rim. He ducks his head (``pose_solver.DUCK``), so his skull
+    stays under the rim; upright, it came out through the cloth sewn there, 5.1 cm at 11.4 s
+    and 8.4 cm at 10.7 s."""
+    run = _worst_in(session, start)
+    assert run.worst <= LIMIT, (run.worst, run.where, run.worst_t)
