@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from ..core.body import INDEX
 from ..core.director import Director, default_starts
 from ..core.pose_solver import PoseBatch
+from ..core.rotations import rot_y
 from .cloth_push import MEASURED_SHARE, SleeveProbe, sleeve_frames
 from .dancer import SEGMENTS
 from .lion_head import back_rim, head_matrices
@@ -246,7 +247,7 @@ def _placed_matrices(poses: PoseBatch, h: NDArray[np.int_], line: Array) -> Arra
         out[:, k] = line
         if part == "skull":
             turn = SKULL_TURN * _turn_against(line, poses.world[h, INDEX["chest"]])
-            out[:, k, :3, :3] = line[:, :3, :3] @ _about_y(turn)
+            out[:, k, :3, :3] = line[:, :3, :3] @ rot_y(turn)
             skull = poses.world[r, INDEX["head"]] @ SKULL
             out[:, k, :3, 3] = poses.positions[r, INDEX["head"]] + skull
         else:
@@ -259,17 +260,6 @@ def _turn_against(line: Array, bone: Array) -> Array:
     (L, 4, 4)`` about the line's y (radians, to the left > 0)."""
     rel = np.swapaxes(line[:, :3, :3], -1, -2) @ bone
     return np.asarray(np.arctan2(rel[:, 0, 2] - rel[:, 2, 0], rel[:, 0, 0] + rel[:, 2, 2]))
-
-
-def _about_y(angle: Array) -> Array:
-    """``(L, 3, 3)`` rotations by ``angle (L,)`` radians about y."""
-    c, s = np.cos(angle), np.sin(angle)
-    m = np.zeros((len(angle), 3, 3))
-    m[:, 0, 0] = m[:, 2, 2] = c
-    m[:, 0, 2] = s
-    m[:, 2, 0] = -s
-    m[:, 1, 1] = 1.0
-    return m
 
 
 #: Where the sleeves' push is measured along each of the head dancer's arms: this many
