@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from ..core.body import INDEX
 from ..core.director import Director, default_starts
+from ..core.face import smoothstep
 from ..core.pose_solver import PoseBatch
 from ..core.rotations import rot_y
 from .cloth_push import MEASURED_SHARE, SleeveProbe, sleeve_frames
@@ -175,11 +176,6 @@ class _Layout:
     bones: dict[str, Array]  # per influence, (S, 2, 3) the segments the cloth is weighted by
     arms: Array  # (2, 2, 2, 3) the head dancer's left and right upper arm and forearm
     tail_forearms: Array  # (2, 1, 2, 3) the tail dancer's left and right forearm
-
-
-def _smoothstep(x: Array, lo: float, hi: float) -> Array:
-    t = np.clip((np.asarray(x, np.float64) - lo) / (hi - lo), 0.0, 1.0)
-    return np.asarray(t * t * (3.0 - 2.0 * t), np.float64)
 
 
 def _joint_matrix(poses: PoseBatch, rows: NDArray[np.int_], joint: int) -> Array:
@@ -410,7 +406,7 @@ def _key(layout: _Layout, values: Array, u: Array) -> Array:
     """A key parameter at ``u``: smooth between keys, constant past the last."""
     k = np.clip(np.searchsorted(layout.key_u, u, side="right") - 1, 0, len(layout.key_u) - 2)
     u0, u1 = layout.key_u[k], layout.key_u[k + 1]
-    t = _smoothstep((u - u0) / (u1 - u0), 0.0, 1.0)
+    t = smoothstep((u - u0) / (u1 - u0), 0.0, 1.0)
     # blend the segment's ends, half-way to a straight line so the keys are not flat spots
     t = 0.5 * t + 0.5 * np.clip((u - u0) / (u1 - u0), 0.0, 1.0)
     return np.asarray(values[k] + (values[k + 1] - values[k]) * t, np.float64)
@@ -482,7 +478,7 @@ def _sheet(layout: _Layout, u: Array, v: Array) -> Array:
     """``(..., 3)`` the cloth at ``(u, v)``, floor frame."""
     u = np.asarray(u, np.float64)
     v = np.asarray(v, np.float64)
-    fade = (1.0 - _smoothstep(u, 0.0, 0.2))[..., None]
+    fade = (1.0 - smoothstep(u, 0.0, 0.2))[..., None]
     return _body(layout, u, v) + fade * (_front(layout, v) - _body(layout, np.zeros_like(u), v))
 
 
@@ -508,14 +504,14 @@ def _weights(layout: _Layout, points: Array) -> Array:
     is taken off all of them, so that at most three body weights (four with the head's) are
     > 0 and the weights stay continuous. Past the head's hold, a sleeve takes its share
     (:func:`_sleeve_shares`) of the cloth beside its arm from the body weights."""
-    lion = 1.0 - _smoothstep(_distance(points, layout.bones["lion_head"]), 0.0, RIM_HOLD)
+    lion = 1.0 - smoothstep(_distance(points, layout.bones["lion_head"]), 0.0, RIM_HOLD)
     bodies = [name for name in COSTUME_JOINTS if name != "lion_head" and name not in SLEEVES]
     d = np.stack([_distance(points, layout.bones[name]) for name in bodies], axis=-1)
     w = np.maximum(d, 1e-4) ** -WEIGHT_POWER
     w *= np.array([STRENGTH.get(name, 1.0) for name in bodies])
     for i, name in enumerate(bodies):
         if name in ZONE:
-            w[:, i] *= 1.0 - _smoothstep(d[:, i], 0.5 * ZONE[name], ZONE[name])
+            w[:, i] *= 1.0 - smoothstep(d[:, i], 0.5 * ZONE[name], ZONE[name])
     w /= w.sum(axis=-1, keepdims=True)
     if len(bodies) > 3:
         w = np.maximum(w - np.sort(w, axis=-1)[:, -4:-3], 0.0)
@@ -534,14 +530,14 @@ def _sleeve_shares(layout: _Layout, points: Array) -> Array:
     dancer's arm's bones (and TAIL_FOREARM_SHARE of it near the tail dancer's forearm's),
     none within the head's hold on the rim, none across the spine on the other side."""
     rim = _distance(points, layout.bones["lion_head"])
-    past_rim = _smoothstep(rim, RIM_HOLD, RIM_HOLD + SLEEVE_RIM_GAP)
+    past_rim = smoothstep(rim, RIM_HOLD, RIM_HOLD + SLEEVE_RIM_GAP)
     out = np.zeros((len(points), 2))
     for k, side in enumerate((1.0, -1.0)):
-        near = 1.0 - _smoothstep(_distance(points, layout.arms[k]), SLEEVE_NEAR, SLEEVE_FAR)
+        near = 1.0 - smoothstep(_distance(points, layout.arms[k]), SLEEVE_NEAR, SLEEVE_FAR)
         tail = _distance(points, layout.tail_forearms[k])
-        tail_near = 1.0 - _smoothstep(tail, TAIL_FOREARM_NEAR, TAIL_FOREARM_FAR)
+        tail_near = 1.0 - smoothstep(tail, TAIL_FOREARM_NEAR, TAIL_FOREARM_FAR)
         near = np.maximum(near, TAIL_FOREARM_SHARE * tail_near)
-        beside = _smoothstep(side * points[:, 0], 0.08, 0.2)
+        beside = smoothstep(side * points[:, 0], 0.08, 0.2)
         out[:, k] = SLEEVE_SHARE * near * beside * past_rim
     return out
 
@@ -575,7 +571,7 @@ def _scales(layout: _Layout, palette: LionPalette) -> tuple[Mesh, Array, Array]:
     cu_list, cv_list = [], []
     for i, uc in enumerate(rows_u):
         # fewer across the narrowing rear; every other row shifted by half a scale
-        reach = 0.62 * (1.0 - 0.55 * float(_smoothstep(uc, 0.72, 0.95)))
+        reach = 0.62 * (1.0 - 0.55 * float(smoothstep(uc, 0.72, 0.95)))
         step = 0.105
         vc = np.arange(-reach, reach + 1e-9, step) + (0.5 * step if i % 2 else 0.0)
         vc = vc[np.abs(vc) <= reach]
